@@ -1,0 +1,2 @@
+// api: placeholder, replaced by the library entry points.
+#pragma once

@@ -1,0 +1,185 @@
+// Implementation of the shared vocabulary: depth encodings, option parsing,
+// stats and atomic file writes.
+#include "core/core.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+#include <unistd.h>
+
+namespace tessera {
+
+void Fail(std::string_view where, std::string_view what) {
+  throw Error(std::string(where) + ": " + std::string(what));
+}
+
+// --- depth -----------------------------------------------------------------
+
+namespace {
+
+int DepthBits(DepthFormat format) {
+  switch (format) {
+    case DepthFormat::kU24: return 24;
+    case DepthFormat::kU16: return 16;
+    default: return 0;
+  }
+}
+
+}  // namespace
+
+std::string_view ToString(DepthFormat format) {
+  switch (format) {
+    case DepthFormat::kF32Reversed: return "f32-reversed";
+    case DepthFormat::kF32: return "f32";
+    case DepthFormat::kU24: return "u24";
+    case DepthFormat::kU16: return "u16";
+  }
+  return "?";
+}
+
+std::optional<DepthFormat> ParseDepthFormat(std::string_view text) {
+  for (DepthFormat f : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24,
+                        DepthFormat::kU16}) {
+    if (text == ToString(f)) return f;
+  }
+  return std::nullopt;
+}
+
+double WindowDepth(DepthFormat format, double near, double far, double w) {
+  if (format == DepthFormat::kF32Reversed) return near * (far - w) / ((far - near) * w);
+  return far * (w - near) / ((far - near) * w);
+}
+
+float StoreDepth(DepthFormat format, double d) {
+  const int bits = DepthBits(format);
+  if (bits == 0) return static_cast<float>(d);
+  const double levels = std::ldexp(1.0, bits) - 1.0;
+  const double clamped = std::fmin(std::fmax(d, 0.0), 1.0);
+  return static_cast<float>(std::nearbyint(clamped * levels) / levels);
+}
+
+bool DepthCloser(DepthFormat format, float a, float b) {
+  return format == DepthFormat::kF32Reversed ? a > b : a < b;
+}
+
+float ClearDepth(DepthFormat format) {
+  return format == DepthFormat::kF32Reversed ? 0.0f : 1.0f;
+}
+
+double DepthResolution(DepthFormat format, double d) {
+  const int bits = DepthBits(format);
+  if (bits != 0) return 1.0 / (std::ldexp(1.0, bits) - 1.0);
+  const float f = static_cast<float>(std::fabs(d));
+  return static_cast<double>(std::nextafter(f, 2.0f)) - static_cast<double>(f);
+}
+
+// --- samples and buffers ---------------------------------------------------
+
+SamplePattern SamplePattern::Center() { return SamplePattern{{glm::dvec2(0.5, 0.5)}}; }
+
+void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat format) {
+  width = w;
+  height = h;
+  pattern = p;
+  depth_format = format;
+  const std::size_t n = static_cast<std::size_t>(w) * h * p.offsets.size();
+  depth.assign(n, ClearDepth(format));
+  mesh_id.assign(n, kNoHit);
+  prim_id.assign(n, kNoHit);
+  b1.assign(n, 0.0f);
+  b2.assign(n, 0.0f);
+}
+
+// --- options ---------------------------------------------------------------
+
+namespace {
+
+struct CullName {
+  std::uint32_t flag;
+  std::string_view name;
+};
+constexpr CullName kCullNames[] = {{kCullFrustum, "frustum"},
+                                   {kCullBackface, "backface"},
+                                   {kCullSmall, "small"},
+                                   {kCullOcclusion, "occlusion"}};
+
+}  // namespace
+
+std::optional<std::uint32_t> ParseCull(std::string_view text) {
+  if (text == "none") return kCullNone;
+  std::uint32_t flags = 0;
+  while (!text.empty()) {
+    const std::size_t comma = text.find(',');
+    const std::string_view word = text.substr(0, comma);
+    bool known = false;
+    for (const CullName& c : kCullNames) {
+      if (word == c.name) {
+        flags |= c.flag;
+        known = true;
+      }
+    }
+    if (!known) return std::nullopt;
+    if (comma == std::string_view::npos) break;
+    text.remove_prefix(comma + 1);
+  }
+  return flags;
+}
+
+std::string CullToString(std::uint32_t cull) {
+  std::string out;
+  for (const CullName& c : kCullNames) {
+    if (cull & c.flag) out += (out.empty() ? "" : ",") + std::string(c.name);
+  }
+  return out.empty() ? "none" : out;
+}
+
+// --- stats -----------------------------------------------------------------
+
+void Stats::Merge(const Stats& other) {
+  for (const auto& [k, v] : other.timings_ms) timings_ms[k] += v;
+  for (const auto& [k, v] : other.counts) counts[k] += v;
+  for (const auto& [k, v] : other.info) info[k] = v;
+}
+
+namespace {
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
+
+ScopedTimer::ScopedTimer(Stats& stats, std::string key)
+    : stats_(stats), key_(std::move(key)), start_ns_(NowNs()) {}
+
+ScopedTimer::~ScopedTimer() { stats_.timings_ms[key_] += (NowNs() - start_ns_) * 1e-6; }
+
+int ResolveThreads(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(hw);
+}
+
+// --- files -----------------------------------------------------------------
+
+void WriteFileAtomically(const std::filesystem::path& path,
+                         const std::function<void(const std::filesystem::path& tmp)>& write) {
+  namespace fs = std::filesystem;
+  // The temporary sits in the target's directory so that rename is atomic
+  // (same file system); the pid keeps concurrent writers apart.
+  fs::path tmp = path;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  try {
+    write(tmp);
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) Fail(path.string(), "cannot write file: " + ec.message());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw;
+  }
+}
+
+}  // namespace tessera

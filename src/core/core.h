@@ -1,0 +1,189 @@
+// core: the vocabulary every stage shares. Errors, depth formats, the sample
+// pattern, the VisibilityBuffer that every visibility method writes, render
+// options and per-frame stats. Nothing here knows about any other module.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace tessera {
+
+/// Every user-facing failure: bad input, bad options, library errors. The
+/// message names where (file, key, face...) and what is wrong.
+class Error : public std::runtime_error {
+ public:
+  explicit Error(const std::string& message) : std::runtime_error(message) {}
+};
+
+/// Throws Error("<where>: <what>").
+[[noreturn]] void Fail(std::string_view where, std::string_view what);
+
+// ---------------------------------------------------------------------------
+// Depth formats
+// ---------------------------------------------------------------------------
+
+/// How depth is stored per sample. All formats map view depth w (= -z_view,
+/// the clip-space w) to a window depth d in [0,1] that is affine in 1/w, so
+/// it interpolates linearly in screen space:
+///   standard (f32, u24, u16): d = f (w - n) / ((f - n) w)   near→0, far→1
+///   reversed (f32-reversed):  d = n (f - w) / ((f - n) w)   near→1, far→0
+/// u24/u16 then quantize d to round(d · (2^N - 1)) / (2^N - 1).
+enum class DepthFormat { kF32Reversed, kF32, kU24, kU16 };
+
+std::string_view ToString(DepthFormat format);
+/// Parses "f32-reversed", "f32", "u24", "u16"; nullopt otherwise.
+std::optional<DepthFormat> ParseDepthFormat(std::string_view text);
+
+/// Unquantized window depth of view depth w (double precision).
+double WindowDepth(DepthFormat format, double near, double far, double w);
+/// The stored value of window depth d: float for f32 formats, the quantized
+/// level divided by (2^N - 1) for integer formats.
+float StoreDepth(DepthFormat format, double d);
+/// True when stored depth a is strictly in front of stored depth b
+/// (a < b for standard formats, a > b for reversed).
+bool DepthCloser(DepthFormat format, float a, float b);
+/// The clear value: the far plane in this format (1 standard, 0 reversed).
+float ClearDepth(DepthFormat format);
+/// The format's resolution at window depth d: one quantum for integer
+/// formats, the float spacing at d for f32 formats.
+double DepthResolution(DepthFormat format, double d);
+
+// ---------------------------------------------------------------------------
+// Samples and the visibility buffer
+// ---------------------------------------------------------------------------
+
+/// Sample positions within a pixel, as offsets in [0,1)² from the pixel's
+/// top-left corner (screen y points down). Offsets are multiples of 1/16 so
+/// that they are exact on every sub-pixel grid of 4 or more bits.
+struct SamplePattern {
+  std::vector<glm::dvec2> offsets;
+  int count() const { return static_cast<int>(offsets.size()); }
+  /// One sample at the pixel centre (0.5, 0.5).
+  static SamplePattern Center();
+};
+
+/// Mesh/primitive id of a sample no surface covers.
+inline constexpr std::uint32_t kNoHit = 0xFFFFFFFFu;
+
+/// Per-sample visibility: what surface is seen at each sample, as SoA arrays
+/// indexed by Index(x, y, s). mesh_id is the index of the scene's mesh entry
+/// (instance), prim_id the triangle within that mesh's index buffer, b1/b2
+/// the perspective-correct barycentrics of vertices 1 and 2 of that triangle.
+struct VisibilityBuffer {
+  int width = 0;
+  int height = 0;
+  SamplePattern pattern;
+  DepthFormat depth_format = DepthFormat::kF32Reversed;
+  std::vector<float> depth;
+  std::vector<std::uint32_t> mesh_id;
+  std::vector<std::uint32_t> prim_id;
+  std::vector<float> b1;
+  std::vector<float> b2;
+
+  /// Sizes every array for width × height × pattern samples and clears them
+  /// (depth to ClearDepth(format), ids to kNoHit, barycentrics to 0).
+  void Reset(int width, int height, const SamplePattern& pattern, DepthFormat format);
+  std::size_t num_samples() const { return depth.size(); }
+  std::size_t Index(int x, int y, int s) const {
+    return (static_cast<std::size_t>(y) * width + x) * pattern.offsets.size() + s;
+  }
+  /// Screen position of sample s of pixel (x, y), in pixels.
+  glm::dvec2 SamplePosition(int x, int y, int s) const {
+    return glm::dvec2(x, y) + pattern.offsets[s];
+  }
+};
+
+/// A linear-light RGBA image, one value per pixel (samples already resolved),
+/// rows top to bottom.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<glm::vec4> pixels;
+  glm::vec4& at(int x, int y) { return pixels[static_cast<std::size_t>(y) * width + x]; }
+  const glm::vec4& at(int x, int y) const {
+    return pixels[static_cast<std::size_t>(y) * width + x];
+  }
+};
+
+// ---------------------------------------------------------------------------
+// Options and stats
+// ---------------------------------------------------------------------------
+
+/// Cull reasons, combined as a bit set.
+enum CullFlags : std::uint32_t {
+  kCullNone = 0,
+  kCullFrustum = 1u << 0,
+  kCullBackface = 1u << 1,
+  kCullSmall = 1u << 2,
+  kCullOcclusion = 1u << 3,
+};
+/// Parses "none" or a comma-separated subset of frustum,backface,small,occlusion.
+std::optional<std::uint32_t> ParseCull(std::string_view text);
+std::string CullToString(std::uint32_t cull);
+
+/// Which winding is a front face, seen in normalized device coordinates
+/// (y up), as OpenGL's glFrontFace.
+enum class FrontFace { kCcw, kCw };
+
+/// Every knob of a frame. Each is reported in stats.
+struct RenderOptions {
+  DepthFormat depth = DepthFormat::kF32Reversed;
+  int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
+  std::uint32_t cull = kCullFrustum;       ///< CullFlags
+  FrontFace front_face = FrontFace::kCcw;
+  int threads = 0;                         ///< 0: all hardware threads
+  int tile_px = 64;
+  bool robust_truth = true;                ///< Embree's robust scene flag
+};
+
+/// What a stage measured: timings in milliseconds and counters, both keyed by
+/// dotted names ("triangles.culled.backface") that become nested JSON objects;
+/// info holds strings ("isa", "depth"). Maps keep the output order stable.
+struct Stats {
+  std::map<std::string, double> timings_ms;
+  std::map<std::string, std::int64_t> counts;
+  std::map<std::string, std::string> info;
+
+  void Add(const std::string& key, std::int64_t n) { counts[key] += n; }
+  void Merge(const Stats& other);
+};
+
+/// Times the enclosing scope into stats.timings_ms[key] (accumulating).
+class ScopedTimer {
+ public:
+  ScopedTimer(Stats& stats, std::string key);
+  ~ScopedTimer();
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  Stats& stats_;
+  std::string key_;
+  std::int64_t start_ns_;
+};
+
+/// Number of worker threads for a requested count (0 → hardware threads).
+int ResolveThreads(int requested);
+
+// ---------------------------------------------------------------------------
+// Files
+// ---------------------------------------------------------------------------
+
+/// Writes a file so that readers never see a partial one: `write` fills a
+/// temporary file beside `path`, which is renamed over `path` only when
+/// `write` returns normally. On any failure the temporary is removed and an
+/// Error naming `path` is thrown.
+void WriteFileAtomically(const std::filesystem::path& path,
+                         const std::function<void(const std::filesystem::path& tmp)>& write);
+
+}  // namespace tessera

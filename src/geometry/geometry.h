@@ -1,0 +1,37 @@
+// geometry: clipping. The foundation needs homogeneous Sutherland-Hodgman
+// (the rasterizer's near/far/guard-band clip); the lecture's 2D algorithms
+// (Cohen-Sutherland, Liang-Barsky, Nicholl-Lee-Nicholl, Weiler-Atherton) join
+// them here.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace tessera::geometry {
+
+/// A polygon vertex in homogeneous clip space, with its barycentric
+/// coordinates relative to the triangle it was cut from (so clipped pieces
+/// can report attributes of the original triangle).
+struct ClipVertex {
+  glm::dvec4 position;   ///< clip space (x, y, z, w)
+  glm::dvec3 bary;       ///< weights of the original triangle's vertices
+};
+
+/// A clip plane: a point p is inside when dot(plane, p) >= 0.
+using ClipPlane = glm::dvec4;
+
+/// Sutherland-Hodgman: clips the convex polygon `in` against one plane into
+/// `out` (cleared first). A vertex exactly on the plane is inside and is
+/// kept once; intersections are computed from the inside vertex towards the
+/// outside one so that shared edges of two triangles clip to the same point.
+void ClipPolygonToPlane(std::span<const ClipVertex> in, const ClipPlane& plane,
+                        std::vector<ClipVertex>& out);
+
+/// Clips `polygon` in place against every plane in turn; `scratch` is reused
+/// storage. Returns false when nothing remains.
+bool ClipPolygon(std::vector<ClipVertex>& polygon, std::span<const ClipPlane> planes,
+                 std::vector<ClipVertex>& scratch);
+
+}  // namespace tessera::geometry

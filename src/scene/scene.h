@@ -1,0 +1,115 @@
+// scene: what is drawn. Meshes (SoA), the scene file, the camera and its
+// projection per depth format, mesh loaders (PLY, OBJ, glTF), the PLY writer
+// and the procedural generators behind the canonical workloads.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/core.h"
+
+namespace tessera::scene {
+
+/// A triangle mesh. Positions are SoA (one array per axis) so the vertex stage
+/// can load a lane-wide run of each; indices are three u32 per triangle.
+/// Normals are optional: either empty or one per vertex.
+struct Mesh {
+  std::vector<float> x, y, z;
+  std::vector<std::uint32_t> indices;
+  std::vector<float> nx, ny, nz;
+
+  std::size_t num_vertices() const { return x.size(); }
+  std::size_t num_triangles() const { return indices.size() / 3; }
+  bool has_normals() const { return !nx.empty(); }
+};
+
+struct Material {
+  glm::vec3 color{0.8f, 0.8f, 0.8f};
+  float opacity = 1.0f;
+};
+
+/// One entry of the scene's "meshes" array: a mesh placed by a model matrix.
+/// Its index in Scene::instances is the mesh id written to the
+/// VisibilityBuffer.
+struct Instance {
+  std::uint32_t mesh = 0;           ///< index into Scene::meshes
+  glm::dmat4 model{1.0};            ///< world from object (column-major, GLM)
+  Material material;
+};
+
+/// A pinhole camera. View space is right-handed and looks down -z.
+struct Camera {
+  glm::dvec3 eye{0.0, 0.6, 3.0};
+  glm::dvec3 target{0.0, 0.0, 0.0};
+  glm::dvec3 up{0.0, 1.0, 0.0};
+  double fov_y_deg = 45.0;
+  double near = 0.1;
+  double far = 100.0;
+};
+
+struct Scene {
+  Camera camera;
+  int width = 1920;
+  int height = 1080;
+  std::vector<Mesh> meshes;
+  std::vector<Instance> instances;
+  std::filesystem::path source;     ///< the scene file, for messages
+};
+
+// --- camera ------------------------------------------------------------------
+
+/// View matrix (view from world).
+glm::dmat4 ViewMatrix(const Camera& camera);
+/// Projection (clip from view) for a depth format. Clip w is -z_view; clip
+/// x/w, y/w are in [-1,1] inside the frustum; clip z/w is the format's window
+/// depth (see core's DepthFormat).
+glm::dmat4 ProjectionMatrix(const Camera& camera, double aspect, DepthFormat format);
+/// Screen position (pixels, y down, pixel (i,j) covers [i,i+1)×[j,j+1)) of
+/// the clip-space point (x, y, w):  x_s = (x/w + 1)/2·W,  y_s = (1 - y/w)/2·H.
+glm::dvec2 ClipToScreen(double x, double y, double w, int width, int height);
+/// Checks a camera against an image size and throws Error naming `where`.
+void ValidateCamera(const Camera& camera, int width, int height, const std::string& where);
+
+// --- loading -------------------------------------------------------------------
+
+/// Options of scene/mesh loading.
+struct LoadOptions {
+  /// Drop triangles that use a NaN/Inf vertex (counted in stats
+  /// "load.dropped_nonfinite") instead of failing.
+  bool drop_nonfinite = false;
+};
+
+/// Parses a scene file (docs/scene-format.md). Mesh files are resolved
+/// relative to the scene file. Throws Error naming the file and problem.
+Scene LoadScene(const std::filesystem::path& path, const LoadOptions& options, Stats& stats);
+/// Loads a mesh by extension: .ply, .obj, .gltf, .glb.
+Mesh LoadMesh(const std::filesystem::path& path, const LoadOptions& options, Stats& stats);
+/// Checks every index is in range and every position finite; with
+/// drop_nonfinite, removes offending triangles instead. `where` names the file.
+void ValidateMesh(Mesh& mesh, const std::string& where, const LoadOptions& options, Stats& stats);
+
+/// Writes binary little-endian PLY (float x y z, optional nx ny nz,
+/// uchar-count uint-index faces), atomically.
+void WritePly(const Mesh& mesh, const std::filesystem::path& path);
+
+// --- generators ----------------------------------------------------------------
+
+/// A procedural mesh request, as in the scene file's "generate" object.
+struct GenerateSpec {
+  std::string kind;                ///< sphere | soup | terrain | cube
+  std::int64_t triangles = 0;      ///< approximate; 0 → the kind's default
+  std::uint64_t seed = 1;
+};
+Mesh Generate(const GenerateSpec& spec);
+
+/// Names of the canonical workloads (WORKLOADS.md) that `tessera gen` writes.
+std::vector<std::string> WorkloadNames();
+/// The mesh of a canonical workload, deterministically. Throws Error for an
+/// unknown name (listing the known ones).
+Mesh GenerateWorkload(const std::string& name);
+
+}  // namespace tessera::scene

@@ -1,0 +1,29 @@
+# One test binary per module from tests/<module>/*_test.cpp (label "fast") and
+# one from *_slowtest.cpp (label "slow": large scenes, Embree at 1080p). The
+# sanitizer run executes the fast label.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(TESSERA_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+function(tessera_tests module kind label)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_${kind}.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target tessera_${module}_${kind}s)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE tessera_api GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    TESSERA_TEST_DATA="${TESSERA_TEST_DATA}"
+    TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TESSERA_BINARY="$<TARGET_FILE:tessera>")
+  add_dependencies(${target} tessera)
+  gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+foreach(module core scene geometry raster truth compare shade io api cli)
+  tessera_tests(${module} test fast)
+  tessera_tests(${module} slowtest slow)
+endforeach()
