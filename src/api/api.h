@@ -1,2 +1,69 @@
-// api: placeholder, replaced by the library entry points.
+// api: the library's entry points. Render (raster → VisibilityBuffer → image),
+// Truth (Embree → VisibilityBuffer), Verify (both, compared sample by sample).
+// The CLI, tests and benchmarks call these; nothing here parses arguments.
 #pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "compare/compare.h"
+#include "core/core.h"
+#include "scene/scene.h"
+#include "shade/shade.h"
+
+namespace tessera::api {
+
+/// One frame's visibility and what it cost.
+struct Frame {
+  VisibilityBuffer visibility;
+  Stats stats;
+};
+
+/// Renders scenes with fixed options. The foundation has one engine, the
+/// scalar reference; faster engines join behind the same interface.
+class Renderer {
+ public:
+  explicit Renderer(const RenderOptions& options);
+  /// Rasterizes `scene`; stats carry timings_ms.frame (every stage, no
+  /// loading), triangle counts by fate and the options used.
+  Frame Render(const scene::Scene& scene) const;
+  const RenderOptions& options() const { return options_; }
+
+ private:
+  RenderOptions options_;
+};
+
+/// Ground truth by ray casting every sample of the scene with Embree.
+/// `cull_backfaces` applies the rasterizer's backface rule to the rays.
+Frame Truth(const scene::Scene& scene, const RenderOptions& options, bool cull_backfaces);
+
+/// Raster and truth of one scene, compared.
+struct Verification {
+  Frame raster;
+  Frame truth;
+  compare::Report report;
+  /// Samples whose visible surface changes when backface culling is applied to
+  /// the truth (0 when options do not cull back faces): how much the culling
+  /// mode itself alters what is seen.
+  std::int64_t culling_changed_samples = 0;
+  Stats stats;  ///< truth build/trace and compare timings
+};
+Verification Verify(const scene::Scene& scene, const RenderOptions& options);
+
+/// The verify report: samples, agree, edge, depth_tie, unexplained, depth
+/// error, culling changes, options and timings.
+nlohmann::json ReportJson(const Verification& verification, const scene::Scene& scene,
+                          const RenderOptions& options);
+
+/// Options as recorded in every stats and report file.
+nlohmann::json OptionsJson(const RenderOptions& options);
+
+/// Writes the image named by `path`'s extension (.png or .exr), shading the
+/// frame first. Throws Error for any other extension.
+void WriteImage(const std::filesystem::path& path, const Frame& frame,
+                const scene::Scene& scene, shade::Shading shading);
+
+}  // namespace tessera::api

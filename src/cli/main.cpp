@@ -1,1 +1,105 @@
-int main() { return 0; }
+// main: the command line grammar (CLI11). Every command's work is in
+// commands.cpp; this file only declares options and maps errors to exit codes.
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/cli.h"
+
+namespace {
+
+using tessera::cli::CommonArgs;
+
+void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
+  cmd.add_option("scene", a.scene_path, "Scene file (JSON, see docs/scene-format.md)")
+      ->required();
+  cmd.add_option("--width", a.width, "Image width in pixels (overrides the scene)");
+  cmd.add_option("--height", a.height, "Image height in pixels (overrides the scene)");
+  cmd.add_option("--depth", a.depth, "Depth format: f32-reversed, f32, u24, u16")
+      ->capture_default_str();
+  cmd.add_option("--subpixel-bits", a.subpixel_bits, "Sub-pixel grid bits: 4, 8, 12, 16")
+      ->capture_default_str();
+  cmd.add_option("--cull", a.cull,
+                 "none, or a comma-separated set of frustum,backface,small,occlusion")
+      ->capture_default_str();
+  cmd.add_option("--front-face", a.front_face, "Front-face winding in NDC: ccw or cw")
+      ->capture_default_str();
+  cmd.add_option("--threads", a.threads, "Worker threads (0: all hardware threads)")
+      ->capture_default_str();
+  cmd.add_option("--tile", a.tile_px, "Tile size in pixels")->capture_default_str();
+  cmd.add_flag("--no-robust", a.no_robust, "Truth without Embree's robust mode");
+  cmd.add_flag("--drop-nonfinite", a.drop_nonfinite,
+               "Drop triangles with NaN/Inf vertices (counted) instead of failing");
+  cmd.add_option("--stats", a.stats_path, "Write per-stage stats as JSON");
+  cmd.add_option("--shading", a.shading, "Image shading: none, ambient, flat")
+      ->capture_default_str();
+  cmd.add_flag("-q,--quiet", a.quiet, "Print only errors");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace cli = tessera::cli;
+  CLI::App app{"tessera: a tile-based software rasterizer verified against Embree"};
+  app.require_subcommand(1);
+
+  cli::RenderArgs render;
+  CLI::App* render_cmd = app.add_subcommand("render", "Rasterize a scene to PNG or EXR");
+  AddCommonOptions(*render_cmd, render.common);
+  render_cmd->add_option("-o,--output", render.output, "Output image (.png or .exr)")
+      ->required();
+
+  cli::RenderArgs truth;
+  CLI::App* truth_cmd = app.add_subcommand("truth", "Ray cast a scene with Embree");
+  AddCommonOptions(*truth_cmd, truth.common);
+  truth_cmd->add_option("-o,--output", truth.output, "Output image (.png or .exr)")
+      ->required();
+
+  cli::VerifyArgs verify;
+  CLI::App* verify_cmd =
+      app.add_subcommand("verify", "Rasterize and ray cast, compare every sample");
+  AddCommonOptions(*verify_cmd, verify.common);
+  verify_cmd->add_option("--json", verify.json_path, "Write the report as JSON");
+  verify_cmd->add_option("--error-image", verify.error_image,
+                         "Write an image colouring mismatch classes (.png or .exr)");
+  verify_cmd->add_option("-o,--output", verify.output, "Also write the raster image");
+  verify_cmd->add_option("--max-unexplained", verify.max_unexplained,
+                         "Fail (exit 1) when more samples than this are unexplained")
+      ->capture_default_str();
+
+  std::string gen_name, gen_output;
+  bool gen_list = false;
+  CLI::App* gen_cmd = app.add_subcommand("gen", "Write a canonical workload mesh as PLY");
+  gen_cmd->add_option("name", gen_name, "Workload name (see --list)");
+  gen_cmd->add_option("-o,--output", gen_output, "Output .ply file");
+  gen_cmd->add_flag("--list", gen_list, "List the workload names");
+
+  std::string info_path;
+  bool info_drop = false;
+  CLI::App* info_cmd = app.add_subcommand("info", "Print mesh or scene statistics");
+  info_cmd->add_option("file", info_path, "Mesh (.ply/.obj/.gltf/.glb) or scene (.json)")
+      ->required();
+  info_cmd->add_flag("--drop-nonfinite", info_drop, "Drop triangles with NaN/Inf vertices");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? cli::kExitOk : cli::kExitBadInput;
+  }
+
+  try {
+    if (*render_cmd) return cli::RunRender(render);
+    if (*truth_cmd) return cli::RunTruth(truth);
+    if (*verify_cmd) return cli::RunVerify(verify);
+    if (*gen_cmd) return cli::RunGen(gen_name, gen_output, gen_list);
+    if (*info_cmd) return cli::RunInfo(info_path, info_drop);
+  } catch (const tessera::Error& e) {
+    std::cerr << "tessera: error: " << e.what() << "\n";
+    return cli::kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "tessera: error: out of memory\n";
+    return cli::kExitBadInput;
+  }
+  return cli::kExitOk;
+}

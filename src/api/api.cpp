@@ -1,0 +1,117 @@
+// Entry points: each composes the stage modules in the order DESIGN.md draws
+// and records what every stage measured.
+#include "api/api.h"
+
+#include "io/io.h"
+#include "raster/raster.h"
+#include "truth/truth.h"
+
+namespace tessera::api {
+
+Renderer::Renderer(const RenderOptions& options) : options_(options) {}
+
+Frame Renderer::Render(const scene::Scene& scene) const {
+  Frame frame;
+  {
+    ScopedTimer frame_timer(frame.stats, "frame");
+    raster::RasterizeReference(scene, options_, SamplePattern::Center(), frame.visibility,
+                               frame.stats);
+  }
+  frame.stats.counts["threads"] = 1;  // the reference engine is single-threaded
+  frame.stats.info["depth"] = std::string(ToString(options_.depth));
+  frame.stats.info["cull"] = CullToString(options_.cull);
+  return frame;
+}
+
+Frame Truth(const scene::Scene& scene, const RenderOptions& options, bool cull_backfaces) {
+  Frame frame;
+  ScopedTimer frame_timer(frame.stats, "frame");
+  truth::Tracer tracer(scene, options, frame.stats);
+  tracer.Trace(SamplePattern::Center(), cull_backfaces, frame.visibility, frame.stats);
+  frame.stats.counts["threads"] = ResolveThreads(options.threads);
+  return frame;
+}
+
+namespace {
+
+std::int64_t CountDifferentSurfaces(const VisibilityBuffer& a, const VisibilityBuffer& b) {
+  std::int64_t n = 0;
+  for (std::size_t i = 0; i < a.num_samples(); ++i) {
+    n += (a.mesh_id[i] != b.mesh_id[i] || a.prim_id[i] != b.prim_id[i]) ? 1 : 0;
+  }
+  return n;
+}
+
+}  // namespace
+
+Verification Verify(const scene::Scene& scene, const RenderOptions& options) {
+  Verification v;
+  v.raster = Renderer(options).Render(scene);
+  const bool culls_backfaces = (options.cull & kCullBackface) != 0;
+  {
+    truth::Tracer tracer(scene, options, v.truth.stats);
+    ScopedTimer trace_timer(v.truth.stats, "frame");
+    tracer.Trace(SamplePattern::Center(), culls_backfaces, v.truth.visibility, v.truth.stats);
+    if (culls_backfaces) {
+      // The same BVH without the filter: what the culling rule itself hides.
+      Frame unculled;
+      tracer.Trace(SamplePattern::Center(), false, unculled.visibility, unculled.stats);
+      v.culling_changed_samples =
+          CountDifferentSurfaces(v.truth.visibility, unculled.visibility);
+    }
+  }
+  v.truth.stats.counts["threads"] = ResolveThreads(options.threads);
+  ScopedTimer compare_timer(v.stats, "compare");
+  v.report = compare::CompareBuffers(v.raster.visibility, v.truth.visibility, scene, options);
+  return v;
+}
+
+nlohmann::json OptionsJson(const RenderOptions& options) {
+  return {{"depth", ToString(options.depth)},
+          {"subpixel_bits", options.subpixel_bits},
+          {"cull", CullToString(options.cull)},
+          {"front_face", options.front_face == FrontFace::kCcw ? "ccw" : "cw"},
+          {"threads", options.threads},
+          {"tile", options.tile_px},
+          {"robust_truth", options.robust_truth}};
+}
+
+nlohmann::json ReportJson(const Verification& v, const scene::Scene& scene,
+                          const RenderOptions& options) {
+  const compare::Report& r = v.report;
+  nlohmann::json report = {
+      {"scene", scene.source.string()},
+      {"width", scene.width},
+      {"height", scene.height},
+      {"samples", r.samples},
+      {"agree", r.agree},
+      {"edge", r.edge},
+      {"depth_tie", r.depth_tie},
+      {"unexplained", r.unexplained},
+      {"depth_error", {{"samples", r.depth_samples},
+                       {"max", r.depth_error_max},
+                       {"rms", r.depth_error_rms}}},
+      {"culling_changed_samples", v.culling_changed_samples},
+      {"options", OptionsJson(options)},
+      {"raster", io::StatsToJson(v.raster.stats)},
+      {"truth", io::StatsToJson(v.truth.stats)},
+      {"compare", io::StatsToJson(v.stats)},
+  };
+  return report;
+}
+
+void WriteImage(const std::filesystem::path& path, const Frame& frame,
+                const scene::Scene& scene, shade::Shading shading) {
+  const std::string ext = path.extension().string();
+  if (ext != ".png" && ext != ".exr") {
+    Fail(path.string(), "unknown image format '" + ext + "' (expected .png or .exr)");
+  }
+  const Image image = shade::Shade(frame.visibility, scene, shading);
+  if (ext == ".png") {
+    io::WritePng(path, image);
+  } else {
+    io::WriteExr(path, image, frame.visibility);
+  }
+}
+
+}  // namespace tessera::api

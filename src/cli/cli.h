@@ -1,0 +1,55 @@
+// cli: the `tessera` program's commands. Parsing lives in main.cpp; each
+// command here loads, calls the api and prints. Exit codes: 0 success,
+// 1 verification failed, 2 bad input or options.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "core/core.h"
+#include "scene/scene.h"
+
+namespace tessera::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitVerifyFailed = 1;
+inline constexpr int kExitBadInput = 2;
+
+/// Options every rendering command shares, as typed on the command line.
+struct CommonArgs {
+  std::string scene_path;
+  std::optional<int> width;
+  std::optional<int> height;
+  std::string depth = "f32-reversed";
+  int subpixel_bits = 8;
+  std::string cull = "frustum";
+  std::string front_face = "ccw";
+  int threads = 0;
+  int tile_px = 64;
+  bool no_robust = false;
+  bool drop_nonfinite = false;
+  std::string stats_path;
+  std::string shading = "flat";
+  bool quiet = false;
+};
+
+struct RenderArgs {
+  CommonArgs common;
+  std::string output;
+};
+
+struct VerifyArgs {
+  CommonArgs common;
+  std::string json_path;
+  std::string error_image;
+  std::string output;
+  long long max_unexplained = 0;
+};
+
+int RunRender(const RenderArgs& args);
+int RunTruth(const RenderArgs& args);
+int RunVerify(const VerifyArgs& args);
+int RunGen(const std::string& name, const std::string& output, bool list);
+int RunInfo(const std::string& path, bool drop_nonfinite);
+
+}  // namespace tessera::cli

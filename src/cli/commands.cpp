@@ -1,0 +1,262 @@
+// The commands: load the scene with the command line's overrides, call the
+// api, print a human summary to stdout (progress to stderr) and write files.
+// Outputs are written only after all work succeeded.
+#include <algorithm>
+#include <cinttypes>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+
+#include <unistd.h>
+
+#include "api/api.h"
+#include "cli/cli.h"
+#include "io/io.h"
+
+namespace tessera::cli {
+
+namespace {
+
+/// Progress to stderr, so stdout stays clean for tables.
+class Progress {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet) {}
+  void Say(const std::string& line) const {
+    if (!quiet_) std::cerr << "tessera: " << line << "\n";
+  }
+
+ private:
+  bool quiet_;
+};
+
+RenderOptions ParseOptions(const CommonArgs& a) {
+  RenderOptions o;
+  const auto depth = ParseDepthFormat(a.depth);
+  if (!depth) Fail("--depth", "unknown depth format '" + a.depth +
+                                  "' (expected f32-reversed, f32, u24 or u16)");
+  o.depth = *depth;
+  if (a.subpixel_bits != 4 && a.subpixel_bits != 8 && a.subpixel_bits != 12 &&
+      a.subpixel_bits != 16) {
+    Fail("--subpixel-bits", std::to_string(a.subpixel_bits) + " is not one of 4, 8, 12, 16");
+  }
+  o.subpixel_bits = a.subpixel_bits;
+  const auto cull = ParseCull(a.cull);
+  if (!cull) Fail("--cull", "'" + a.cull +
+                                "' is not none or a set of frustum,backface,small,occlusion");
+  o.cull = *cull;
+  if (a.front_face != "ccw" && a.front_face != "cw") {
+    Fail("--front-face", "'" + a.front_face + "' is not ccw or cw");
+  }
+  o.front_face = a.front_face == "ccw" ? FrontFace::kCcw : FrontFace::kCw;
+  if (a.threads < 0) Fail("--threads", "must be 0 (all) or positive");
+  o.threads = a.threads;
+  if (a.tile_px < 8 || a.tile_px > 1024) Fail("--tile", "must be within 8..1024 pixels");
+  o.tile_px = a.tile_px;
+  o.robust_truth = !a.no_robust;
+  return o;
+}
+
+shade::Shading ParseShadingArg(const std::string& text) {
+  const auto shading = shade::ParseShading(text);
+  if (!shading) Fail("--shading", "'" + text + "' is not none, ambient or flat");
+  return *shading;
+}
+
+/// Loads the scene and applies the command line's size overrides.
+scene::Scene LoadWithOverrides(const CommonArgs& a, Stats& load_stats) {
+  scene::LoadOptions load;
+  load.drop_nonfinite = a.drop_nonfinite;
+  scene::Scene s = scene::LoadScene(a.scene_path, load, load_stats);
+  if (a.width) s.width = *a.width;
+  if (a.height) s.height = *a.height;
+  scene::ValidateCamera(s.camera, s.width, s.height, a.scene_path);
+  if (const auto it = load_stats.counts.find("load.dropped_nonfinite");
+      it != load_stats.counts.end() && it->second > 0) {
+    std::cerr << "tessera: warning: " << a.scene_path << ": dropped " << it->second
+              << " triangles with non-finite vertices (--drop-nonfinite)\n";
+  }
+  return s;
+}
+
+std::int64_t CountTriangles(const scene::Scene& s) {
+  std::int64_t n = 0;
+  for (const scene::Instance& inst : s.instances) n += s.meshes[inst.mesh].num_triangles();
+  return n;
+}
+
+/// Stats file: the frame's stats plus options, loading kept separate.
+void WriteStats(const std::string& path, const api::Frame& frame, const Stats& load_stats,
+                const RenderOptions& options) {
+  if (path.empty()) return;
+  nlohmann::json j = io::StatsToJson(frame.stats);
+  j["options"] = api::OptionsJson(options);
+  j["load"] = io::StatsToJson(load_stats);
+  io::WriteJson(path, j);
+}
+
+std::string Describe(const scene::Scene& s, const RenderOptions& o) {
+  char line[256];
+  std::snprintf(line, sizeof line, "%dx%d, %" PRId64 " triangles, depth %s, %d sub-pixel bits, "
+                "cull %s", s.width, s.height, CountTriangles(s),
+                std::string(ToString(o.depth)).c_str(), o.subpixel_bits,
+                CullToString(o.cull).c_str());
+  return line;
+}
+
+double Ms(const Stats& stats, const std::string& key) {
+  const auto it = stats.timings_ms.find(key);
+  return it == stats.timings_ms.end() ? 0.0 : it->second;
+}
+
+void PrintTable(const api::Verification& v) {
+  const compare::Report& r = v.report;
+  const auto row = [&](const char* name, std::int64_t n) {
+    std::printf("  %-12s %12" PRId64 "  %8.4f%%\n", name, n,
+                r.samples ? 100.0 * static_cast<double>(n) / r.samples : 0.0);
+  };
+  std::printf("  %-12s %12s  %9s\n", "class", "samples", "share");
+  row("agree", r.agree);
+  row("edge", r.edge);
+  row("depth_tie", r.depth_tie);
+  row("unexplained", r.unexplained);
+  std::printf("  %-12s %12" PRId64 "\n", "total", r.samples);
+  std::printf("  depth error on the same primitive: max %.3g, rms %.3g over %" PRId64
+              " samples\n", r.depth_error_max, r.depth_error_rms, r.depth_samples);
+  if (v.culling_changed_samples > 0) {
+    std::printf("  backface culling changes %" PRId64 " samples against unculled truth\n",
+                v.culling_changed_samples);
+  }
+  std::printf("  raster %.1f ms; truth: BVH build %.1f ms, trace %.1f ms; compare %.1f ms\n",
+              Ms(v.raster.stats, "frame"), Ms(v.truth.stats, "truth.build"),
+              Ms(v.truth.stats, "truth.trace"), Ms(v.stats, "compare"));
+}
+
+}  // namespace
+
+int RunRender(const RenderArgs& args) {
+  const Progress progress(args.common.quiet);
+  const RenderOptions options = ParseOptions(args.common);
+  const shade::Shading shading = ParseShadingArg(args.common.shading);
+  Stats load_stats;
+  const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  progress.Say("rendering " + args.common.scene_path + " (" + Describe(s, options) + ")");
+  const api::Frame frame = api::Renderer(options).Render(s);
+  api::WriteImage(args.output, frame, s, shading);
+  WriteStats(args.common.stats_path, frame, load_stats, options);
+  progress.Say("frame " + std::to_string(Ms(frame.stats, "frame")) + " ms; wrote " +
+               args.output);
+  return kExitOk;
+}
+
+int RunTruth(const RenderArgs& args) {
+  const Progress progress(args.common.quiet);
+  const RenderOptions options = ParseOptions(args.common);
+  const shade::Shading shading = ParseShadingArg(args.common.shading);
+  Stats load_stats;
+  const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  progress.Say("ray casting " + args.common.scene_path + " (" + Describe(s, options) + ")");
+  const bool cull_backfaces = (options.cull & kCullBackface) != 0;
+  const api::Frame frame = api::Truth(s, options, cull_backfaces);
+  api::WriteImage(args.output, frame, s, shading);
+  WriteStats(args.common.stats_path, frame, load_stats, options);
+  progress.Say("BVH build " + std::to_string(Ms(frame.stats, "truth.build")) + " ms, trace " +
+               std::to_string(Ms(frame.stats, "truth.trace")) + " ms; wrote " + args.output);
+  return kExitOk;
+}
+
+int RunVerify(const VerifyArgs& args) {
+  const Progress progress(args.common.quiet);
+  const RenderOptions options = ParseOptions(args.common);
+  const shade::Shading shading = ParseShadingArg(args.common.shading);
+  if (args.max_unexplained < 0) Fail("--max-unexplained", "must be 0 or more");
+  Stats load_stats;
+  const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  progress.Say("verifying " + args.common.scene_path + " (" + Describe(s, options) + ")");
+  const api::Verification v = api::Verify(s, options);
+
+  if (!args.json_path.empty()) io::WriteJson(args.json_path, api::ReportJson(v, s, options));
+  WriteStats(args.common.stats_path, v.raster, load_stats, options);
+  if (!args.output.empty()) api::WriteImage(args.output, v.raster, s, shading);
+  if (!args.error_image.empty()) {
+    const Image errors = compare::ErrorImage(v.report, v.raster.visibility);
+    if (args.error_image.ends_with(".exr")) {
+      io::WriteExr(args.error_image, errors, v.raster.visibility);
+    } else {
+      io::WritePng(args.error_image, errors);
+    }
+  }
+  if (!args.common.quiet) {
+    std::printf("verify %s (%s)\n", args.common.scene_path.c_str(), Describe(s, options).c_str());
+    PrintTable(v);
+  }
+  const bool pass = v.report.unexplained <= args.max_unexplained;
+  std::printf("verify: %s (%" PRId64 " unexplained, allowed %lld)\n", pass ? "PASS" : "FAIL",
+              v.report.unexplained, args.max_unexplained);
+  return pass ? kExitOk : kExitVerifyFailed;
+}
+
+int RunGen(const std::string& name, const std::string& output, bool list) {
+  if (list || name.empty()) {
+    for (const std::string& n : scene::WorkloadNames()) std::printf("%s\n", n.c_str());
+    if (!list) Fail("gen", "give a workload name (listed above) and -o FILE.ply");
+    return kExitOk;
+  }
+  if (output.empty()) Fail("gen", "missing -o FILE.ply");
+  std::cerr << "tessera: generating " << name << "\n";
+  const scene::Mesh mesh = scene::GenerateWorkload(name);
+  scene::WritePly(mesh, output);
+  std::printf("wrote %s: %zu vertices, %zu triangles\n", output.c_str(), mesh.num_vertices(),
+              mesh.num_triangles());
+  return kExitOk;
+}
+
+namespace {
+
+void PrintMeshInfo(const scene::Mesh& m) {
+  glm::dvec3 lo(std::numeric_limits<double>::infinity());
+  glm::dvec3 hi = -lo;
+  for (std::size_t i = 0; i < m.num_vertices(); ++i) {
+    const glm::dvec3 p(m.x[i], m.y[i], m.z[i]);
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  std::printf("  vertices   %zu\n  triangles  %zu\n  normals    %s\n", m.num_vertices(),
+              m.num_triangles(), m.has_normals() ? "yes" : "no");
+  if (m.num_vertices() > 0) {
+    std::printf("  bounds     (%g, %g, %g) .. (%g, %g, %g)\n", lo.x, lo.y, lo.z, hi.x, hi.y,
+                hi.z);
+  }
+  std::printf("  memory     %.1f MiB\n",
+              (m.num_vertices() * (m.has_normals() ? 24.0 : 12.0) + m.indices.size() * 4.0) /
+                  (1024.0 * 1024.0));
+}
+
+}  // namespace
+
+int RunInfo(const std::string& path, bool drop_nonfinite) {
+  scene::LoadOptions load;
+  load.drop_nonfinite = drop_nonfinite;
+  Stats stats;
+  if (path.ends_with(".json")) {
+    const scene::Scene s = scene::LoadScene(path, load, stats);
+    std::printf("%s: scene\n  image      %dx%d\n  instances  %zu\n  meshes     %zu\n"
+                "  triangles  %" PRId64 "\n", path.c_str(), s.width, s.height,
+                s.instances.size(), s.meshes.size(), CountTriangles(s));
+    const scene::Camera& c = s.camera;
+    std::printf("  camera     eye (%g, %g, %g) target (%g, %g, %g) fov %g near %g far %g\n",
+                c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z, c.fov_y_deg,
+                c.near, c.far);
+    for (std::size_t i = 0; i < s.meshes.size(); ++i) {
+      std::printf(" mesh %zu\n", i);
+      PrintMeshInfo(s.meshes[i]);
+    }
+  } else {
+    const scene::Mesh m = scene::LoadMesh(path, load, stats);
+    std::printf("%s: mesh\n", path.c_str());
+    PrintMeshInfo(m);
+  }
+  std::printf("  load       %.1f ms\n", Ms(stats, "load"));
+  return kExitOk;
+}
+
+}  // namespace tessera::cli
