@@ -17,9 +17,12 @@ function(tessera_tests module kind label)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE
     TESSERA_TEST_DATA="${TESSERA_TEST_DATA}"
-    TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    TESSERA_BINARY="$<TARGET_FILE:tessera>")
-  add_dependencies(${target} tessera)
+    TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Only the command-line tests run the program itself.
+  if(module STREQUAL "cli")
+    target_compile_definitions(${target} PRIVATE TESSERA_BINARY="$<TARGET_FILE:tessera>")
+    add_dependencies(${target} tessera)
+  endif()
   gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 

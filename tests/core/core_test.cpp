@@ -1,0 +1,151 @@
+// Tests of the shared vocabulary: depth encodings are monotonic and hit their
+// ends, option parsing round-trips, atomic writes never leave partial files.
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/core.h"
+
+namespace tessera {
+namespace {
+
+constexpr DepthFormat kFormats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32,
+                                    DepthFormat::kU24, DepthFormat::kU16};
+
+TEST(Core, DepthFormatNamesRoundTrip) {
+  for (DepthFormat f : kFormats) EXPECT_EQ(ParseDepthFormat(ToString(f)), f);
+  EXPECT_FALSE(ParseDepthFormat("f64").has_value());
+}
+
+TEST(Core, WindowDepthMapsNearAndFarToTheFormatsEnds) {
+  for (double near : {1e-4, 0.1, 1.0}) {
+    for (double far : {10.0, 100.0, 1e5}) {
+      EXPECT_DOUBLE_EQ(WindowDepth(DepthFormat::kF32, near, far, near), 0.0);
+      EXPECT_DOUBLE_EQ(WindowDepth(DepthFormat::kF32, near, far, far), 1.0);
+      EXPECT_DOUBLE_EQ(WindowDepth(DepthFormat::kF32Reversed, near, far, near), 1.0);
+      EXPECT_NEAR(WindowDepth(DepthFormat::kF32Reversed, near, far, far), 0.0, 1e-15);
+    }
+  }
+}
+
+TEST(Core, StoredDepthOrderFollowsViewDepthForEveryFormat) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> w(0.1, 100.0);
+  for (DepthFormat f : kFormats) {
+    for (int i = 0; i < 10000; ++i) {
+      double a = w(rng), b = w(rng);
+      if (a > b) std::swap(a, b);
+      const float da = StoreDepth(f, WindowDepth(f, 0.1, 100.0, a));
+      const float db = StoreDepth(f, WindowDepth(f, 0.1, 100.0, b));
+      // Nearer never stores as farther; quantization may make them equal.
+      EXPECT_FALSE(DepthCloser(f, db, da)) << ToString(f) << " " << a << " " << b;
+    }
+  }
+}
+
+TEST(Core, IntegerFormatsQuantizeToTheirLevels) {
+  const double step24 = 1.0 / ((1 << 24) - 1);
+  EXPECT_EQ(StoreDepth(DepthFormat::kU24, 0.0), 0.0f);
+  EXPECT_EQ(StoreDepth(DepthFormat::kU24, 1.0), 1.0f);
+  EXPECT_EQ(StoreDepth(DepthFormat::kU16, 0.5 / 65535.0 * 0.99), 0.0f);
+  EXPECT_DOUBLE_EQ(DepthResolution(DepthFormat::kU24, 0.3), step24);
+  EXPECT_DOUBLE_EQ(DepthResolution(DepthFormat::kU16, 0.3), 1.0 / 65535.0);
+  // Values outside [0,1] from rounding clamp rather than wrap.
+  EXPECT_EQ(StoreDepth(DepthFormat::kU16, 1.0000001), 1.0f);
+  EXPECT_EQ(StoreDepth(DepthFormat::kU16, -1e-9), 0.0f);
+}
+
+TEST(Core, FloatResolutionIsTheSpacingAtThatDepth) {
+  EXPECT_DOUBLE_EQ(DepthResolution(DepthFormat::kF32, 1.0), std::ldexp(1.0, -23));
+  EXPECT_DOUBLE_EQ(DepthResolution(DepthFormat::kF32Reversed, 0.25), std::ldexp(1.0, -25));
+}
+
+TEST(Core, ClearDepthIsFartherThanAnyStoredDepth) {
+  for (DepthFormat f : kFormats) {
+    for (double d : {0.0, 0.5, 0.999}) {
+      const double dd = f == DepthFormat::kF32Reversed ? 1.0 - d : d;
+      EXPECT_TRUE(DepthCloser(f, StoreDepth(f, f == DepthFormat::kF32Reversed ? 1.0 - dd : dd),
+                              ClearDepth(f)) ||
+                  StoreDepth(f, dd) == ClearDepth(f));
+    }
+  }
+}
+
+TEST(Core, CullSetsParseAndPrint) {
+  EXPECT_EQ(ParseCull("none"), kCullNone);
+  EXPECT_EQ(ParseCull("backface,frustum"), kCullBackface | kCullFrustum);
+  EXPECT_EQ(CullToString(kCullBackface | kCullFrustum), "frustum,backface");
+  EXPECT_EQ(ParseCull(CullToString(0xF)), 0xFu);
+  EXPECT_FALSE(ParseCull("backfce").has_value());
+  EXPECT_FALSE(ParseCull("frustum,").has_value());
+}
+
+TEST(Core, VisibilityBufferResetClearsEverySample) {
+  SamplePattern four{{{0.25, 0.25}, {0.75, 0.25}, {0.25, 0.75}, {0.75, 0.75}}};
+  VisibilityBuffer vb;
+  vb.Reset(5, 3, four, DepthFormat::kF32);
+  EXPECT_EQ(vb.num_samples(), 60u);
+  EXPECT_EQ(vb.Index(4, 2, 3), 59u);
+  for (std::size_t i = 0; i < vb.num_samples(); ++i) {
+    EXPECT_EQ(vb.mesh_id[i], kNoHit);
+    EXPECT_EQ(vb.depth[i], 1.0f);
+  }
+  EXPECT_EQ(vb.SamplePosition(2, 1, 1), glm::dvec2(2.75, 1.25));
+}
+
+TEST(Core, StatsMergeSumsCountsAndTimes) {
+  Stats a, b;
+  a.Add("triangles.input", 3);
+  b.Add("triangles.input", 4);
+  b.timings_ms["frame"] = 2.0;
+  a.Merge(b);
+  EXPECT_EQ(a.counts["triangles.input"], 7);
+  EXPECT_EQ(a.timings_ms["frame"], 2.0);
+}
+
+std::filesystem::path TempDir() {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("tessera-core-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+TEST(Core, AtomicWriteLeavesNoFileWhenTheWriterFails) {
+  const auto dir = TempDir();
+  const auto path = dir / "out.txt";
+  std::filesystem::remove(path);
+  EXPECT_THROW(WriteFileAtomically(path,
+                                   [](const std::filesystem::path& tmp) {
+                                     std::ofstream(tmp) << "partial";
+                                     throw Error("writer failed");
+                                   }),
+               Error);
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+TEST(Core, AtomicWriteKeepsTheOldFileWhenTheWriterFails) {
+  const auto dir = TempDir();
+  const auto path = dir / "keep.txt";
+  std::ofstream(path) << "old";
+  EXPECT_THROW(WriteFileAtomically(path,
+                                   [](const std::filesystem::path& tmp) {
+                                     std::ofstream(tmp) << "new";
+                                     throw Error("late failure");
+                                   }),
+               Error);
+  std::ifstream in(path);
+  std::string content;
+  in >> content;
+  EXPECT_EQ(content, "old");
+  WriteFileAtomically(path, [](const std::filesystem::path& tmp) { std::ofstream(tmp) << "new"; });
+  std::ifstream again(path);
+  again >> content;
+  EXPECT_EQ(content, "new");
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace tessera
