@@ -109,9 +109,10 @@ constexpr CullName kCullNames[] = {{kCullFrustum, "frustum"},
 std::optional<std::uint32_t> ParseCull(std::string_view text) {
   if (text == "none") return kCullNone;
   std::uint32_t flags = 0;
-  while (!text.empty()) {
-    const std::size_t comma = text.find(',');
-    const std::string_view word = text.substr(0, comma);
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', begin);
+    const std::string_view word = text.substr(begin, comma - begin);
     bool known = false;
     for (const CullName& c : kCullNames) {
       if (word == c.name) {
@@ -119,11 +120,10 @@ std::optional<std::uint32_t> ParseCull(std::string_view text) {
         known = true;
       }
     }
-    if (!known) return std::nullopt;
-    if (comma == std::string_view::npos) break;
-    text.remove_prefix(comma + 1);
+    if (!known) return std::nullopt;  // also rejects empty words ("a,,b", "a,")
+    if (comma == std::string_view::npos) return flags;
+    begin = comma + 1;
   }
-  return flags;
 }
 
 std::string CullToString(std::uint32_t cull) {

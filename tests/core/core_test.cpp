@@ -62,14 +62,14 @@ TEST(Core, FloatResolutionIsTheSpacingAtThatDepth) {
   EXPECT_DOUBLE_EQ(DepthResolution(DepthFormat::kF32Reversed, 0.25), std::ldexp(1.0, -25));
 }
 
-TEST(Core, ClearDepthIsFartherThanAnyStoredDepth) {
+TEST(Core, ClearDepthIsNeverCloserThanAStoredDepth) {
   for (DepthFormat f : kFormats) {
-    for (double d : {0.0, 0.5, 0.999}) {
-      const double dd = f == DepthFormat::kF32Reversed ? 1.0 - d : d;
-      EXPECT_TRUE(DepthCloser(f, StoreDepth(f, f == DepthFormat::kF32Reversed ? 1.0 - dd : dd),
-                              ClearDepth(f)) ||
-                  StoreDepth(f, dd) == ClearDepth(f));
+    // Not too close to far: u16 rounds w = 99.9 (d = 1 - 1e-6) up to the clear value.
+    for (double w : {0.1, 1.0, 50.0}) {
+      const float d = StoreDepth(f, WindowDepth(f, 0.1, 100.0, w));
+      EXPECT_TRUE(DepthCloser(f, d, ClearDepth(f))) << ToString(f) << " w=" << w;
     }
+    EXPECT_FALSE(DepthCloser(f, ClearDepth(f), StoreDepth(f, WindowDepth(f, 0.1, 100.0, 100.0))));
   }
 }
 
