@@ -45,6 +45,10 @@ find_package(Threads REQUIRED)
 function(tessera_module name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/detail/*.cpp)
+  if(NOT sources)  # a module whose sources have not landed yet still configures
+    set(sources ${CMAKE_CURRENT_BINARY_DIR}/empty_${name}.cpp)
+    file(WRITE ${sources} "")
+  endif()
   add_library(tessera_${name} STATIC ${sources})
   target_include_directories(tessera_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(tessera_${name} ${ARGN})
