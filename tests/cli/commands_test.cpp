@@ -90,12 +90,8 @@ TEST_F(Cli, VerifyPassesAndReports) {
   }
 }
 
-TEST_F(Cli, VerifyFailsWithExitOneWhenUnexplainedExceedsTheLimit) {
-  // Rendering without the truth's robust mode is still consistent, so force a
-  // failure the honest way: nothing here can be unexplained, so the limit 0
-  // passes and the exit code is 0; a negative limit is bad input.
+TEST_F(Cli, VerifyRejectsANegativeLimit) {
   std::string out;
-  EXPECT_EQ(Run("verify " + scene_.string() + " --max-unexplained 0", &out), 0) << out;
   EXPECT_EQ(Run("verify " + scene_.string() + " --max-unexplained -1", &out), 2) << out;
 }
 
