@@ -15,7 +15,7 @@ def main(bench_dir, out_path):
             data = json.load(fh)
         ctx = data["context"]
         lines += [f"## {f[:-5]}", "",
-                  f"{ctx.get('host_name', '?')}: {ctx.get('num_cpus', '?')} CPUs at "
+                  f"{ctx.get('num_cpus', '?')} CPUs at "
                   f"{ctx.get('mhz_per_cpu', '?')} MHz, {ctx.get('date', '')}", "",
                   "| benchmark | label | median ms | M items/s |", "|---|---|---:|---:|"]
         for b in data["benchmarks"]:

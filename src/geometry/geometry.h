@@ -19,8 +19,21 @@ struct ClipVertex {
   glm::dvec3 bary;       ///< weights of the original triangle's vertices
 };
 
-/// A clip plane: a point p is inside when dot(plane, p) >= 0.
-using ClipPlane = glm::dvec4;
+/// A clip half-space: a point p is inside when dot(normal, p) + offset >= 0.
+/// offset = 0 gives the homogeneous planes (x <= w, ...); a non-zero offset
+/// gives planes such as the near plane w >= n that are affine in clip space.
+/// Both are affine along a clip-space segment, which is all Sutherland-Hodgman
+/// needs. Converts implicitly from a dvec4 (a homogeneous plane).
+struct ClipPlane {
+  glm::dvec4 normal{0.0};
+  double offset = 0.0;
+
+  ClipPlane() = default;
+  ClipPlane(const glm::dvec4& plane_normal, double plane_offset = 0.0)  // NOLINT: implicit
+      : normal(plane_normal), offset(plane_offset) {}
+  /// Signed distance (scaled by |normal|) of a clip-space point.
+  double Distance(const glm::dvec4& p) const;
+};
 
 /// Sutherland-Hodgman: clips the convex polygon `in` against one plane into
 /// `out` (cleared first). A vertex exactly on the plane is inside and is
@@ -30,7 +43,8 @@ void ClipPolygonToPlane(std::span<const ClipVertex> in, const ClipPlane& plane,
                         std::vector<ClipVertex>& out);
 
 /// Clips `polygon` in place against every plane in turn; `scratch` is reused
-/// storage. Returns false when nothing remains.
+/// storage. Returns false when nothing with area can remain (fewer than three
+/// vertices), in which case `polygon` is left empty.
 bool ClipPolygon(std::vector<ClipVertex>& polygon, std::span<const ClipPlane> planes,
                  std::vector<ClipVertex>& scratch);
 
