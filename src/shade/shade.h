@@ -11,14 +11,24 @@
 namespace tessera::shade {
 
 enum class Shading { kNone, kAmbient, kFlat };
+/// Parses "none", "ambient", "flat"; nullopt otherwise.
 std::optional<Shading> ParseShading(std::string_view text);
 std::string_view ToString(Shading shading);
 
-/// Shades every sample and resolves (box filter over the pixel's samples)
-/// into a linear RGBA image. none: mesh-id false colour; ambient: I = ka·Ia
-/// times the material colour; flat: one world-space face normal per triangle
-/// lit by a directional light over the camera's shoulder plus ambient.
-/// Uncovered samples are transparent black.
+/// Shades every covered sample and resolves each pixel with a box filter
+/// (the mean over all its samples, uncovered ones counting as transparent
+/// black) into a buffer.width × buffer.height linear RGBA image with
+/// premultiplied alpha: k of n samples covered give alpha k/n. A covered
+/// sample has alpha 1 (material opacity belongs to the A-buffer's resolve).
+///   none:    a false colour per mesh id (Fibonacci hash of the id → hue).
+///   ambient: I = ka·Ia with ka = Ia = 1, i.e. exactly the material colour.
+///   flat:    Bouknight's constant shading: colour · (0.15 + 0.85·max(0, N·L))
+///            with N the world-space face normal (model matrix applied, in
+///            double) turned towards the eye, so both sides of open meshes
+///            are lit, and L a directional light fixed to the camera, from
+///            view-space (-0.4, 0.6, 1) normalised (above the left shoulder).
+/// Deterministic. Throws Error when the buffer's arrays do not match its size
+/// or a sample names a mesh, triangle or vertex the scene does not have.
 Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene, Shading shading);
 
 }  // namespace tessera::shade
