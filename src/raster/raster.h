@@ -6,6 +6,9 @@
 // top-left rule → depth test (ties keep the earlier triangle).
 #pragma once
 
+#include <cstdint>
+#include <vector>
+
 #include "core/core.h"
 #include "scene/scene.h"
 
@@ -19,7 +22,38 @@ namespace tessera::raster {
 ///   triangles.culled.zero_area, triangles.culled.small, triangles.clipped,
 ///   triangles.rasterized, samples.written (depth test passed)
 /// and times `stats.timings_ms` raster.vertex, raster.setup, raster.tiles.
+/// Each input triangle has exactly one fate (input = frustum + backface +
+/// zero_area + small + rasterized; a triangle that clipping leaves empty
+/// counts as frustum); clipped counts triangles cut by the near, far or
+/// guard-band planes, in addition. Sets stats.info engine=reference and
+/// isa=scalar. Throws Error for subpixel_bits other than 4, 8, 12, 16, an
+/// image too large for the fixed-point range (width or height above
+/// 2^(30 - subpixel_bits) - 1), a bad sample pattern, an invalid camera,
+/// out-of-range indices or non-finite transformed vertices.
 void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
                         const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats);
+
+/// Debug output: how many rasterized triangles cover each sample, separately
+/// for front- and back-facing ones, with no depth test. Indexed like
+/// VisibilityBuffer::Index. For a closed mesh seen from outside, front and
+/// back counts are equal at every sample ("a projector crossing a solid meets
+/// as many visible as hidden faces").
+struct CoverageCounts {
+  int width = 0;
+  int height = 0;
+  int samples_per_pixel = 0;
+  std::vector<std::uint32_t> front;
+  std::vector<std::uint32_t> back;
+
+  std::size_t Index(int x, int y, int s) const {
+    return (static_cast<std::size_t>(y) * width + x) * samples_per_pixel + s;
+  }
+};
+
+/// Runs the reference pipeline of RasterizeReference up to coverage (same
+/// culling, clipping, snapping and fill rule, same counters except
+/// samples.written) and counts coverage per sample into `counts` (reset).
+void CountCoverage(const scene::Scene& scene, const RenderOptions& options,
+                   const SamplePattern& pattern, CoverageCounts& counts, Stats& stats);
 
 }  // namespace tessera::raster

@@ -1,0 +1,91 @@
+// Primitive setup: frustum cull by outcodes, homogeneous clip (near/far, and
+// the guard band only when a vertex would snap out of the fixed-point range),
+// fan triangulation, snap, zero-area / backface / small cull, and the edges,
+// depth plane and attribute terms that the sample loop consumes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/core.h"
+#include "geometry/geometry.h"
+#include "raster/detail/fixed.h"
+#include "raster/detail/vertex.h"
+#include "scene/scene.h"
+
+namespace tessera::raster::detail {
+
+/// Window depth as a plane over screen space: d(x, y) = d0 + ((x - x0)·ddx +
+/// (y - y0)·ddy), x, y in pixels, evaluated in exactly that order.
+struct DepthPlane {
+  double x0 = 0.0, y0 = 0.0, d0 = 0.0;
+  double ddx = 0.0, ddy = 0.0;
+
+  double Evaluate(double x, double y) const { return d0 + ((x - x0) * ddx + (y - y0) * ddy); }
+};
+
+/// The plane through three (x, y, d) points, or false when their (x, y) are
+/// collinear (the plane is vertical) or the gradient is not finite.
+bool MakeDepthPlane(const std::array<glm::dvec3, 3>& points, DepthPlane& plane);
+
+/// One triangle (or one fan piece of a clipped triangle) ready for the sample
+/// loop. Vertices are in positive order (TwiceSignedArea > 0); `front`
+/// records the facing before that reordering.
+struct RasterTriangle {
+  std::array<Edge, 3> edges;      ///< edge k opposite vertex k
+  int px_min = 0, px_max = -1;    ///< pixel bounding box, clamped to the viewport
+  int py_min = 0, py_max = -1;
+  DepthPlane depth;
+  std::array<double, 3> inv_w{};  ///< 1 / clip w per vertex
+  std::array<glm::dvec3, 3> bary; ///< barycentrics in the original triangle
+  std::uint32_t prim = 0;         ///< triangle index in the mesh
+  bool front = true;
+};
+
+/// Per-frame constants of setup.
+struct SetupContext {
+  FramePlanes planes;
+  int width = 0;
+  int height = 0;
+  int subpixel_bits = 8;
+  std::uint32_t cull = kCullNone;
+  FrontFace front_face = FrontFace::kCcw;
+  std::vector<std::int64_t> sample_x, sample_y;  ///< pattern offsets, fixed point
+};
+
+/// Triangle counters by fate. Each input triangle gets exactly one of
+/// frustum, backface, zero_area, small, rasterized; clipped counts the
+/// triangles that went through any clip plane, independently.
+struct SetupCounts {
+  std::int64_t frustum = 0, backface = 0, zero_area = 0, small = 0, rasterized = 0;
+  std::int64_t clipped = 0;
+};
+
+/// Output of setting up a batch of triangles, with reusable scratch storage.
+struct SetupBatch {
+  std::vector<RasterTriangle> triangles;
+  SetupCounts counts;
+  std::vector<geometry::ClipVertex> polygon, scratch;
+};
+
+/// Where a batch comes from: triangles [begin, end) of `mesh`, whose
+/// vertices the vertex stage transformed into `vertices`. `where` names the
+/// scene and instance for error messages.
+struct SetupSource {
+  const scene::Mesh* mesh = nullptr;
+  const ClipSpaceVertices* vertices = nullptr;
+  std::size_t begin = 0, end = 0;
+  const std::string* where = nullptr;
+};
+
+/// Appends the set-up pieces of the source's triangles, in submission order,
+/// to batch.triangles and counts every triangle's fate. Throws Error for an
+/// index out of range or a triangle using a non-finite vertex.
+void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch);
+
+/// Whether the closed fixed-point box [x_min, x_max] × [y_min, y_max]
+/// contains a sample position of the viewport.
+bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const FixedPoint& hi);
+
+}  // namespace tessera::raster::detail

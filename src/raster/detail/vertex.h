@@ -1,0 +1,71 @@
+// Vertex stage: every vertex of an instance to clip space (P·V·M composed and
+// applied in double) and its outcode against the frustum and the guard band.
+// Setup reads only these arrays; nothing here depends on the triangles.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "geometry/geometry.h"
+#include "scene/scene.h"
+
+namespace tessera::raster::detail {
+
+/// Outcode bits, one per plane of FramePlanes in the same order, plus a bit
+/// for a vertex whose clip position is not finite.
+enum Outcode : std::uint16_t {
+  kOutLeft = 1u << 0,    ///< x < -w
+  kOutRight = 1u << 1,   ///< x > w
+  kOutBottom = 1u << 2,  ///< y < -w
+  kOutTop = 1u << 3,     ///< y > w
+  kOutNear = 1u << 4,    ///< w < near
+  kOutFar = 1u << 5,     ///< w > far
+  kOutGuardLeft = 1u << 6,
+  kOutGuardRight = 1u << 7,
+  kOutGuardTop = 1u << 8,
+  kOutGuardBottom = 1u << 9,
+  kOutNonFinite = 1u << 10,
+  kOutFrustumMask = 0x3F,
+  kOutNearFarMask = kOutNear | kOutFar,
+  kOutGuardMask = 0x3C0,
+};
+
+inline constexpr int kNumFramePlanes = 10;
+
+/// The clip half-spaces of a frame, in outcode-bit order: the frustum
+/// (-w <= x <= w, -w <= y <= w, near <= w <= far; near and far are tested on
+/// w = -z_view, which the projection reproduces exactly, rather than on z)
+/// and the guard band |x_s|, |y_s| <= GuardBandPx(bits) in screen pixels
+/// measured from the screen origin, written homogeneously:
+///   x_s = (x/w + 1)/2·W <= G   <=>  (2G/W - 1)·w - x >= 0   (w > 0)
+///   x_s >= -G                  <=>  (2G/W + 1)·w + x >= 0
+///   y_s = (1 - y/w)/2·H <= G   <=>  y - (1 - 2G/H)·w >= 0
+///   y_s >= -G                  <=>  (1 + 2G/H)·w - y >= 0
+struct FramePlanes {
+  std::array<geometry::ClipPlane, kNumFramePlanes> planes;
+};
+
+FramePlanes MakeFramePlanes(double near, double far, int width, int height, int subpixel_bits);
+
+/// The outcode of one clip-space position (kOutNonFinite if any coordinate
+/// is NaN or infinite).
+std::uint16_t ComputeOutcode(const FramePlanes& planes, const glm::dvec4& clip);
+
+/// Clip-space positions of one instance's vertices, SoA so that a later
+/// SIMD vertex stage can fill lanes of each axis.
+struct ClipSpaceVertices {
+  std::vector<double> x, y, z, w;
+  std::vector<std::uint16_t> outcode;
+
+  glm::dvec4 Position(std::size_t i) const { return glm::dvec4(x[i], y[i], z[i], w[i]); }
+};
+
+/// clip = mvp · (x, y, z, 1) for every vertex, each row as
+/// ((m0·x + m1·y) + (m2·z + m3)) in double, then the outcode.
+void TransformVertices(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                       const FramePlanes& planes, ClipSpaceVertices& out);
+
+}  // namespace tessera::raster::detail

@@ -1,0 +1,212 @@
+// Primitive setup: turns each triangle of the index buffer into zero or more
+// RasterTriangles (fan pieces of its clipped polygon) in submission order, and
+// counts each input triangle once by its fate. The sample loop (tile.cpp)
+// consumes them; nothing here touches the visibility buffer.
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "raster/detail/setup.h"
+
+namespace tessera::raster::detail {
+
+namespace {
+
+// A piece's fates in order of precedence: a triangle cut into several pieces
+// takes the highest fate of its pieces (rasterized if any piece reaches the
+// sample loop).
+enum class Fate { kNone = -1, kZeroArea = 0, kSmall = 1, kBackface = 2, kRasterized = 3 };
+
+// A clip-space vertex after the perspective divide and the viewport.
+struct ScreenVertex {
+  FixedPoint fixed;      // snapped
+  glm::dvec3 unsnapped;  // (x_s, y_s, window depth d = z / w)
+  double inv_w = 0.0;
+  glm::dvec3 bary{0.0};
+};
+
+ScreenVertex ToScreen(const SetupContext& context, const geometry::ClipVertex& v) {
+  const glm::dvec4& p = v.position;
+  const glm::dvec2 s = scene::ClipToScreen(p.x, p.y, p.w, context.width, context.height);
+  ScreenVertex out;
+  out.fixed = {SnapToFixed(s.x, context.subpixel_bits), SnapToFixed(s.y, context.subpixel_bits)};
+  out.unsnapped = glm::dvec3(s.x, s.y, p.z / p.w);
+  out.inv_w = 1.0 / p.w;
+  out.bary = v.bary;
+  return out;
+}
+
+// ceil(v / 2^bits) for any sign (>> is an arithmetic, flooring shift).
+std::int64_t CeilShift(std::int64_t v, int bits) { return -((-v) >> bits); }
+
+Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std::uint32_t prim,
+                std::vector<RasterTriangle>& out) {
+  std::int64_t area2 = TwiceSignedArea(v[0].fixed, v[1].fixed, v[2].fixed);
+  if (area2 == 0) return Fate::kZeroArea;
+  // area2 > 0 is clockwise in NDC (see TwiceSignedArea).
+  const bool front = (context.front_face == FrontFace::kCcw) == (area2 < 0);
+  if ((context.cull & kCullBackface) && !front) return Fate::kBackface;
+  if (area2 < 0) {
+    // Reorder to positive winding, so that "inside" is E >= 0 on all edges;
+    // each vertex keeps its attributes.
+    std::swap(v[1], v[2]);
+    area2 = -area2;
+  }
+  const FixedPoint lo{std::min({v[0].fixed.x, v[1].fixed.x, v[2].fixed.x}),
+                      std::min({v[0].fixed.y, v[1].fixed.y, v[2].fixed.y})};
+  const FixedPoint hi{std::max({v[0].fixed.x, v[1].fixed.x, v[2].fixed.x}),
+                      std::max({v[0].fixed.y, v[1].fixed.y, v[2].fixed.y})};
+  if ((context.cull & kCullSmall) && !BoxContainsSample(context, lo, hi)) return Fate::kSmall;
+
+  const int bits = context.subpixel_bits;
+  RasterTriangle t;
+  t.edges = MakeTriangleEdges({v[0].fixed, v[1].fixed, v[2].fixed});
+  // A sample (px << bits) + o with o in [0, 2^bits) can lie in [lo, hi] only
+  // for px in [lo >> bits, hi >> bits]; clamped, the box may become empty.
+  t.px_min = static_cast<int>(std::max<std::int64_t>(0, lo.x >> bits));
+  t.px_max = static_cast<int>(std::min<std::int64_t>(context.width - 1, hi.x >> bits));
+  t.py_min = static_cast<int>(std::max<std::int64_t>(0, lo.y >> bits));
+  t.py_max = static_cast<int>(std::min<std::int64_t>(context.height - 1, hi.y >> bits));
+  // Depth from the unsnapped positions (the true surface); if those are
+  // collinear, from the snapped ones, which have non-zero area.
+  if (!MakeDepthPlane({v[0].unsnapped, v[1].unsnapped, v[2].unsnapped}, t.depth)) {
+    std::array<glm::dvec3, 3> snapped;
+    for (int k = 0; k < 3; ++k) {
+      snapped[k] = glm::dvec3(std::ldexp(static_cast<double>(v[k].fixed.x), -bits),
+                              std::ldexp(static_cast<double>(v[k].fixed.y), -bits),
+                              v[k].unsnapped.z);
+    }
+    if (!MakeDepthPlane(snapped, t.depth)) return Fate::kZeroArea;
+  }
+  for (int k = 0; k < 3; ++k) {
+    t.inv_w[k] = v[k].inv_w;
+    t.bary[k] = v[k].bary;
+  }
+  t.prim = prim;
+  t.front = front;
+  out.push_back(t);
+  return Fate::kRasterized;
+}
+
+// Clips batch.polygon against the near/far planes the outcodes ask for, then
+// against the guard-band planes that any remaining vertex is outside of.
+// Returns false when nothing with area remains.
+bool ClipTriangle(const SetupContext& context, std::uint16_t any_out, SetupBatch& batch) {
+  std::array<geometry::ClipPlane, kNumFramePlanes> planes;
+  std::size_t n = 0;
+  if (any_out & kOutNear) planes[n++] = context.planes.planes[4];
+  if (any_out & kOutFar) planes[n++] = context.planes.planes[5];
+  if (!geometry::ClipPolygon(batch.polygon, std::span(planes.data(), n), batch.scratch)) {
+    return false;
+  }
+  // Vertices made by the near/far clip need their guard bits; the original
+  // ones recompute to the bits the vertex stage found.
+  std::uint16_t guard = 0;
+  for (const geometry::ClipVertex& v : batch.polygon) {
+    guard |= ComputeOutcode(context.planes, v.position) & kOutGuardMask;
+  }
+  n = 0;
+  for (int i = 6; i < kNumFramePlanes; ++i) {
+    if (guard & (1u << i)) planes[n++] = context.planes.planes[i];
+  }
+  return geometry::ClipPolygon(batch.polygon, std::span(planes.data(), n), batch.scratch);
+}
+
+void CountFate(Fate fate, SetupCounts& counts) {
+  switch (fate) {
+    case Fate::kNone: ++counts.frustum; break;
+    case Fate::kZeroArea: ++counts.zero_area; break;
+    case Fate::kSmall: ++counts.small; break;
+    case Fate::kBackface: ++counts.backface; break;
+    case Fate::kRasterized: ++counts.rasterized; break;
+  }
+}
+
+}  // namespace
+
+bool MakeDepthPlane(const std::array<glm::dvec3, 3>& p, DepthPlane& plane) {
+  const glm::dvec3 u = p[1] - p[0];
+  const glm::dvec3 v = p[2] - p[0];
+  // Normal u × v of the plane; d = d0 - (nx (x - x0) + ny (y - y0)) / nz.
+  const double nz = u.x * v.y - u.y * v.x;
+  if (nz == 0.0) return false;
+  const double nx = u.y * v.z - u.z * v.y;
+  const double ny = u.z * v.x - u.x * v.z;
+  const double ddx = -nx / nz;
+  const double ddy = -ny / nz;
+  if (!std::isfinite(ddx) || !std::isfinite(ddy)) return false;
+  plane = DepthPlane{p[0].x, p[0].y, p[0].z, ddx, ddy};
+  return true;
+}
+
+bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const FixedPoint& hi) {
+  const int bits = context.subpixel_bits;
+  for (std::size_t s = 0; s < context.sample_x.size(); ++s) {
+    // Pixels px with lo <= (px << bits) + offset <= hi, clamped to the viewport.
+    const std::int64_t ox = context.sample_x[s];
+    const std::int64_t oy = context.sample_y[s];
+    const std::int64_t x_first = std::max<std::int64_t>(0, CeilShift(lo.x - ox, bits));
+    const std::int64_t x_last = std::min<std::int64_t>(context.width - 1, (hi.x - ox) >> bits);
+    const std::int64_t y_first = std::max<std::int64_t>(0, CeilShift(lo.y - oy, bits));
+    const std::int64_t y_last = std::min<std::int64_t>(context.height - 1, (hi.y - oy) >> bits);
+    if (x_first <= x_last && y_first <= y_last) return true;
+  }
+  return false;
+}
+
+void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch) {
+  const std::vector<std::uint32_t>& indices = source.mesh->indices;
+  const ClipSpaceVertices& vertices = *source.vertices;
+  const std::size_t num_vertices = vertices.x.size();
+  for (std::size_t t = source.begin; t < source.end; ++t) {
+    std::array<std::uint32_t, 3> id{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
+    std::uint16_t all_out = 0xFFFF;
+    std::uint16_t any_out = 0;
+    for (std::uint32_t i : id) {
+      if (i >= num_vertices) {
+        Fail(*source.where, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(i) +
+                                " but the mesh has " + std::to_string(num_vertices) + " vertices");
+      }
+      if (vertices.outcode[i] & kOutNonFinite) {
+        Fail(*source.where, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(i) +
+                                " whose clip-space position is not finite (NaN/Inf position "
+                                "or model matrix)");
+      }
+      all_out &= vertices.outcode[i];
+      any_out |= vertices.outcode[i];
+    }
+    if ((context.cull & kCullFrustum) && (all_out & kOutFrustumMask)) {
+      ++batch.counts.frustum;
+      continue;
+    }
+    batch.polygon.clear();
+    for (int k = 0; k < 3; ++k) {
+      glm::dvec3 bary(0.0);
+      bary[k] = 1.0;
+      batch.polygon.push_back({vertices.Position(id[k]), bary});
+    }
+    if (any_out & (kOutNearFarMask | kOutGuardMask)) {
+      ++batch.counts.clipped;
+      if (!ClipTriangle(context, any_out, batch)) {
+        CountFate(Fate::kNone, batch.counts);  // nothing inside the frustum
+        continue;
+      }
+    }
+    // Fan triangulation of the (convex) clipped polygon; every piece keeps
+    // the original triangle's prim id and carries barycentrics.
+    Fate fate = Fate::kNone;
+    const std::size_t n = batch.polygon.size();
+    const ScreenVertex first = ToScreen(context, batch.polygon[0]);
+    ScreenVertex prev = ToScreen(context, batch.polygon[1]);
+    for (std::size_t k = 2; k < n; ++k) {
+      const ScreenVertex cur = ToScreen(context, batch.polygon[k]);
+      const Fate piece = SetupPiece(context, {first, prev, cur}, static_cast<std::uint32_t>(t),
+                                    batch.triangles);
+      fate = std::max(fate, piece);
+      prev = cur;
+    }
+    CountFate(fate, batch.counts);
+  }
+}
+
+}  // namespace tessera::raster::detail

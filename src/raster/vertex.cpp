@@ -1,0 +1,70 @@
+// Vertex stage: object space to clip space in double, and outcodes against the
+// frustum and guard-band planes. The row order of the transform is fixed so
+// that every engine reproduces clip positions bit for bit.
+#include <cmath>
+
+#include "raster/detail/fixed.h"
+#include "raster/detail/vertex.h"
+
+namespace tessera::raster::detail {
+
+FramePlanes MakeFramePlanes(double near, double far, int width, int height,
+                            int subpixel_bits) {
+  const double g = GuardBandPx(subpixel_bits);
+  const double gx = 2.0 * g / width;
+  const double gy = 2.0 * g / height;
+  using geometry::ClipPlane;
+  FramePlanes f;
+  f.planes = {
+      ClipPlane(glm::dvec4(1, 0, 0, 1)),              // left:   x + w >= 0
+      ClipPlane(glm::dvec4(-1, 0, 0, 1)),             // right:  w - x >= 0
+      ClipPlane(glm::dvec4(0, 1, 0, 1)),              // bottom: y + w >= 0
+      ClipPlane(glm::dvec4(0, -1, 0, 1)),             // top:    w - y >= 0
+      ClipPlane(glm::dvec4(0, 0, 0, 1), -near),       // near:   w - n >= 0
+      ClipPlane(glm::dvec4(0, 0, 0, -1), far),        // far:    f - w >= 0
+      ClipPlane(glm::dvec4(1, 0, 0, gx + 1.0)),       // guard: x_s >= -G
+      ClipPlane(glm::dvec4(-1, 0, 0, gx - 1.0)),      // guard: x_s <= G
+      ClipPlane(glm::dvec4(0, -1, 0, 1.0 + gy)),      // guard: y_s >= -G (top)
+      ClipPlane(glm::dvec4(0, 1, 0, gy - 1.0)),       // guard: y_s <= G (bottom)
+  };
+  return f;
+}
+
+std::uint16_t ComputeOutcode(const FramePlanes& planes, const glm::dvec4& clip) {
+  if (!std::isfinite(clip.x) || !std::isfinite(clip.y) || !std::isfinite(clip.z) ||
+      !std::isfinite(clip.w)) {
+    return kOutNonFinite;
+  }
+  std::uint16_t code = 0;
+  for (int i = 0; i < kNumFramePlanes; ++i) {
+    if (planes.planes[i].Distance(clip) < 0.0) code |= static_cast<std::uint16_t>(1u << i);
+  }
+  return code;
+}
+
+void TransformVertices(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                       const FramePlanes& planes, ClipSpaceVertices& out) {
+  const std::size_t n = mesh.num_vertices();
+  out.x.resize(n);
+  out.y.resize(n);
+  out.z.resize(n);
+  out.w.resize(n);
+  out.outcode.resize(n);
+  // GLM is column-major: mvp[c][r] is row r of column c.
+  const auto row = [&mvp](int r, double x, double y, double z) {
+    return (mvp[0][r] * x + mvp[1][r] * y) + (mvp[2][r] * z + mvp[3][r]);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = mesh.x[i];
+    const double y = mesh.y[i];
+    const double z = mesh.z[i];
+    const glm::dvec4 clip(row(0, x, y, z), row(1, x, y, z), row(2, x, y, z), row(3, x, y, z));
+    out.x[i] = clip.x;
+    out.y[i] = clip.y;
+    out.z[i] = clip.z;
+    out.w[i] = clip.w;
+    out.outcode[i] = ComputeOutcode(planes, clip);
+  }
+}
+
+}  // namespace tessera::raster::detail
