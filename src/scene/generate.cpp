@@ -1,0 +1,325 @@
+// Procedural meshes behind the scene file's "generate" object and the
+// canonical workloads: cube, plane, UV sphere, triangle soup, terrain
+// heightfield, slivers and degenerate triangles. All are deterministic: the
+// random kinds draw from SplitMix64 seeded by the spec, the others from none.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "scene/detail/generate.h"
+#include "scene/detail/loaders.h"
+
+namespace tessera::scene {
+namespace detail {
+namespace {
+
+struct KindInfo {
+  const char* name;
+  std::int64_t default_triangles;
+  bool random;               ///< draws from the seed
+  double vertices_per_tri;   ///< for the memory estimate
+};
+constexpr KindInfo kKinds[] = {
+    {"cube", 12, false, 1.0},       {"plane", 2, false, 2.0},
+    {"sphere", 100000, false, 0.5}, {"soup", 1000000, true, 3.0},
+    {"terrain", 2 * 1024 * 1024, false, 0.5}, {"slivers", 10000, true, 3.0},
+    {"degenerate", 1000, true, 3.0}};
+
+const KindInfo* FindKind(const std::string& name) {
+  for (const KindInfo& k : kKinds) {
+    if (name == k.name) return &k;
+  }
+  return nullptr;
+}
+
+void Reserve(Mesh& m, std::size_t vertices, std::size_t triangles, bool normals) {
+  for (auto* a : {&m.x, &m.y, &m.z}) a->reserve(vertices);
+  if (normals) {
+    for (auto* a : {&m.nx, &m.ny, &m.nz}) a->reserve(vertices);
+  }
+  m.indices.reserve(3 * triangles);
+}
+
+void Push(Mesh& m, double x, double y, double z) {
+  m.x.push_back(static_cast<float>(x));
+  m.y.push_back(static_cast<float>(y));
+  m.z.push_back(static_cast<float>(z));
+}
+
+void PushNormal(Mesh& m, double x, double y, double z) {
+  m.nx.push_back(static_cast<float>(x));
+  m.ny.push_back(static_cast<float>(y));
+  m.nz.push_back(static_cast<float>(z));
+}
+
+void Tri(Mesh& m, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  m.indices.insert(m.indices.end(), {a, b, c});
+}
+
+Mesh Cube() {
+  Mesh m;
+  // Vertex i has x = bit 0, y = bit 1, z = bit 2 (0 → -0.5, 1 → +0.5).
+  for (int i = 0; i < 8; ++i) {
+    const double x = (i & 1) ? 0.5 : -0.5, y = (i & 2) ? 0.5 : -0.5, z = (i & 4) ? 0.5 : -0.5;
+    Push(m, x, y, z);
+    const double s = 1.0 / std::sqrt(3.0);  // corner normals: the outward diagonal
+    PushNormal(m, 2 * x * s, 2 * y * s, 2 * z * s);
+  }
+  // Each face's corners counter-clockwise seen from outside (right-handed).
+  constexpr std::uint32_t kFaces[6][4] = {{1, 3, 7, 5}, {0, 4, 6, 2},   // +x, -x
+                                          {2, 6, 7, 3}, {0, 1, 5, 4},   // +y, -y
+                                          {4, 5, 7, 6}, {0, 2, 3, 1}};  // +z, -z
+  for (const auto& f : kFaces) {
+    Tri(m, f[0], f[1], f[2]);
+    Tri(m, f[0], f[2], f[3]);
+  }
+  return m;
+}
+
+Mesh Plane() {
+  Mesh m;
+  constexpr double kCorners[4][2] = {{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}};
+  for (const auto& c : kCorners) {
+    Push(m, c[0], c[1], 0.0);
+    PushNormal(m, 0.0, 0.0, 1.0);
+  }
+  Tri(m, 0, 1, 2);
+  Tri(m, 0, 2, 3);
+  return m;
+}
+
+// UV sphere: S stacks (latitude bands), L slices; 2 poles and S-1 rings of L
+// vertices, the seam shared by indexing slices modulo L. Triangles:
+// 2L (caps) + 2L(S-2) (bands) = 2L(S-1). Square-ish cells want L ≈ 2S, so
+// T ≈ 4S²: S = round(√(T/4)), then L is fitted to T.
+Mesh Sphere(std::int64_t triangles) {
+  const auto stacks = static_cast<std::uint32_t>(
+      std::max<double>(2.0, std::round(std::sqrt(static_cast<double>(triangles) / 4.0))));
+  const auto slices = static_cast<std::uint32_t>(std::max<double>(
+      3.0, std::round(static_cast<double>(triangles) / (2.0 * (stacks - 1)))));
+  Mesh m;
+  const std::uint32_t south = 1 + (stacks - 1) * slices;
+  Reserve(m, south + 1, 2 * std::size_t{slices} * (stacks - 1), true);
+  auto vertex = [&](double theta, double phi) {
+    const double s = std::sin(theta);
+    const double x = s * std::sin(phi), y = std::cos(theta), z = s * std::cos(phi);
+    Push(m, x, y, z);
+    PushNormal(m, x, y, z);
+  };
+  vertex(0.0, 0.0);
+  for (std::uint32_t i = 1; i < stacks; ++i) {
+    for (std::uint32_t j = 0; j < slices; ++j) {
+      vertex(std::numbers::pi * i / stacks, 2.0 * std::numbers::pi * j / slices);
+    }
+  }
+  m.x.push_back(0.0f);
+  m.y.push_back(-1.0f);
+  m.z.push_back(0.0f);
+  PushNormal(m, 0.0, -1.0, 0.0);
+  auto ring = [&](std::uint32_t i, std::uint32_t j) { return 1 + (i - 1) * slices + j % slices; };
+  for (std::uint32_t j = 0; j < slices; ++j) Tri(m, 0, ring(1, j), ring(1, j + 1));
+  for (std::uint32_t i = 1; i + 1 < stacks; ++i) {
+    for (std::uint32_t j = 0; j < slices; ++j) {
+      Tri(m, ring(i, j), ring(i + 1, j), ring(i, j + 1));
+      Tri(m, ring(i, j + 1), ring(i + 1, j), ring(i + 1, j + 1));
+    }
+  }
+  for (std::uint32_t j = 0; j < slices; ++j) {
+    Tri(m, south, ring(stacks - 1, j + 1), ring(stacks - 1, j));
+  }
+  return m;
+}
+
+// A random unit vector (uniform on the sphere: z uniform, azimuth uniform).
+glm::dvec3 RandomDirection(SplitMix64& rng) {
+  const double z = rng.Uniform(-1.0, 1.0);
+  const double phi = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+  const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+// Equilateral triangles of edge 0.02, centres uniform in [-1,1]^3, random
+// plane and in-plane rotation; corners CCW around the normal (u, v, n is a
+// right-handed frame), per-vertex normal = face normal.
+Mesh Soup(std::int64_t triangles, std::uint64_t seed) {
+  constexpr double kEdge = 0.02;
+  const double radius = kEdge / std::sqrt(3.0);  // circumradius
+  SplitMix64 rng(seed);
+  Mesh m;
+  const auto n = static_cast<std::size_t>(triangles);
+  Reserve(m, 3 * n, n, true);
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::dvec3 c(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+    const glm::dvec3 normal = RandomDirection(rng);
+    const glm::dvec3 helper = std::fabs(normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    const glm::dvec3 u = glm::normalize(glm::cross(helper, normal));
+    const glm::dvec3 v = glm::cross(normal, u);
+    const double angle = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+    for (int k = 0; k < 3; ++k) {
+      const double a = angle + 2.0 * std::numbers::pi * k / 3.0;
+      const glm::dvec3 p = c + radius * (std::cos(a) * u + std::sin(a) * v);
+      Push(m, p.x, p.y, p.z);
+      PushNormal(m, normal.x, normal.y, normal.z);
+    }
+    const auto base = static_cast<std::uint32_t>(3 * t);
+    Tri(m, base, base + 1, base + 2);
+  }
+  return m;
+}
+
+}  // namespace
+
+double TerrainHeight(double x, double z) {
+  return 0.1 * std::sin(7.0 * x) * std::cos(5.0 * z) + 0.05 * std::sin(23.0 * x + 11.0 * z);
+}
+
+namespace {
+
+// N×N grid over x,z ∈ [-1,1]; 2(N-1)² triangles, so N = round(√(T/2)) + 1
+// (1025 for 2·1024²). Vertex (i, j) = index j·N + i; analytic normals.
+Mesh Terrain(std::int64_t triangles) {
+  const auto n = static_cast<std::uint32_t>(
+      std::max(2.0, std::round(std::sqrt(static_cast<double>(triangles) / 2.0)) + 1.0));
+  Mesh m;
+  const std::size_t cells = static_cast<std::size_t>(n - 1) * (n - 1);
+  Reserve(m, std::size_t{n} * n, 2 * cells, true);
+  const double step = 2.0 / (n - 1);
+  for (std::uint32_t j = 0; j < n; ++j) {
+    const double z = -1.0 + step * j;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const double x = -1.0 + step * i;
+      Push(m, x, TerrainHeight(x, z), z);
+      const double d = 0.05 * std::cos(23.0 * x + 11.0 * z);
+      const double hx = 0.7 * std::cos(7.0 * x) * std::cos(5.0 * z) + 23.0 * d;
+      const double hz = -0.5 * std::sin(7.0 * x) * std::sin(5.0 * z) + 11.0 * d;
+      const double len = std::sqrt(hx * hx + 1.0 + hz * hz);
+      PushNormal(m, -hx / len, 1.0 / len, -hz / len);
+    }
+  }
+  // (v00, v01, v10) and (v10, v01, v11) are counter-clockwise seen from +y.
+  for (std::uint32_t j = 0; j + 1 < n; ++j) {
+    for (std::uint32_t i = 0; i + 1 < n; ++i) {
+      const std::uint32_t v00 = j * n + i, v10 = v00 + 1, v01 = v00 + n, v11 = v01 + 1;
+      Tri(m, v00, v01, v10);
+      Tri(m, v10, v01, v11);
+    }
+  }
+  return m;
+}
+
+// Slivers: length 1, height 1e-6 (aspect 1e6), long axis in a random
+// direction of the xy plane, centres in [-0.5,0.5]² × z ∈ [-0.5,0.5], facing
+// +z. Coordinates stay below 1 in magnitude so float rounding (≤ 6e-8)
+// changes the height by at most ~12%. Seen from 40 units (about 33 px per
+// unit at 1080p, fov 45°) the area is 5e-7 · 33² ≈ 5e-4 px².
+Mesh Slivers(std::int64_t triangles, std::uint64_t seed) {
+  constexpr double kLength = 1.0, kHeight = 1e-6;
+  SplitMix64 rng(seed);
+  Mesh m;
+  const auto n = static_cast<std::size_t>(triangles);
+  Reserve(m, 3 * n, n, true);
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::dvec3 c(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5));
+    const double a = rng.Uniform(0.0, 2.0 * std::numbers::pi);
+    const glm::dvec3 d(std::cos(a), std::sin(a), 0.0), perp(-std::sin(a), std::cos(a), 0.0);
+    const glm::dvec3 p[3] = {c - 0.5 * kLength * d, c + 0.5 * kLength * d, c + kHeight * perp};
+    for (const glm::dvec3& q : p) {
+      Push(m, q.x, q.y, q.z);
+      PushNormal(m, 0.0, 0.0, 1.0);
+    }
+    const auto base = static_cast<std::uint32_t>(3 * t);
+    Tri(m, base, base + 1, base + 2);
+  }
+  return m;
+}
+
+// Zero-area triangles only, cycling through four cases: a repeated index
+// (a,a,b), one index three times, three distinct collinear vertices and three
+// distinct coincident vertices. Positions lie on a 1/256 grid and steps are
+// small multiples of 1/256, so collinearity is exact in float.
+Mesh Degenerate(std::int64_t triangles, std::uint64_t seed) {
+  SplitMix64 rng(seed);
+  Mesh m;
+  const auto n = static_cast<std::size_t>(triangles);
+  Reserve(m, 3 * n, n, false);
+  auto grid = [&](double lo, double hi) { return std::round(rng.Uniform(lo, hi) * 256) / 256; };
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::dvec3 p(grid(-1, 1), grid(-1, 1), grid(-1, 1));
+    const glm::dvec3 d(grid(-0.25, 0.25), grid(-0.25, 0.25), grid(-0.25, 0.25));
+    const auto base = static_cast<std::uint32_t>(m.num_vertices());
+    switch (t % 4) {
+      case 0:
+        Push(m, p.x, p.y, p.z);
+        Push(m, p.x + d.x, p.y + d.y, p.z + d.z);
+        Tri(m, base, base, base + 1);
+        break;
+      case 1:
+        Push(m, p.x, p.y, p.z);
+        Tri(m, base, base, base);
+        break;
+      case 2:
+        for (int k = 0; k < 3; ++k) Push(m, p.x + k * d.x, p.y + k * d.y, p.z + k * d.z);
+        Tri(m, base, base + 1, base + 2);
+        break;
+      default:
+        for (int k = 0; k < 3; ++k) Push(m, p.x, p.y, p.z);
+        Tri(m, base, base + 1, base + 2);
+        break;
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
+const std::vector<std::string>& GenerateKinds() {
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> names;
+    for (const KindInfo& k : kKinds) names.emplace_back(k.name);
+    return names;
+  }();
+  return kNames;
+}
+
+std::string GenerateKindList() {
+  std::string list;
+  for (const KindInfo& k : kKinds) list += (list.empty() ? "" : ", ") + std::string(k.name);
+  return list;
+}
+
+GenerateSpec NormalizeSpec(const GenerateSpec& spec, const std::string& where) {
+  const KindInfo* kind = FindKind(spec.kind);
+  if (kind == nullptr) {
+    Fail(where, "unknown generate kind '" + spec.kind + "' (expected " + GenerateKindList() + ")");
+  }
+  // 2^31 triangles: far beyond the largest workload (2^27) and still a
+  // vertex count (≤ 3 per triangle) that fits 32-bit indices.
+  constexpr std::int64_t kMaxTriangles = std::int64_t{1} << 31;
+  if (spec.triangles < 0 || spec.triangles > kMaxTriangles) {
+    Fail(where, "generate.triangles must be in 0..2147483648 (got " +
+                    std::to_string(spec.triangles) + ")");
+  }
+  GenerateSpec out = spec;
+  if (out.triangles == 0) out.triangles = kind->default_triangles;
+  if (!kind->random) out.seed = 0;
+  const auto t = static_cast<std::uint64_t>(out.triangles);
+  const auto vertices = static_cast<std::uint64_t>(kind->vertices_per_tri * t) + 8;
+  CheckMemory(where, 12 * t + 24 * vertices,
+              "generate " + spec.kind + " with " + std::to_string(t) + " triangles");
+  return out;
+}
+
+}  // namespace detail
+
+Mesh Generate(const GenerateSpec& spec) {
+  const GenerateSpec s = detail::NormalizeSpec(spec, "generate");
+  if (s.kind == "cube") return detail::Cube();
+  if (s.kind == "plane") return detail::Plane();
+  if (s.kind == "sphere") return detail::Sphere(s.triangles);
+  if (s.kind == "soup") return detail::Soup(s.triangles, s.seed);
+  if (s.kind == "terrain") return detail::Terrain(s.triangles);
+  if (s.kind == "slivers") return detail::Slivers(s.triangles, s.seed);
+  return detail::Degenerate(s.triangles, s.seed);
+}
+
+}  // namespace tessera::scene
