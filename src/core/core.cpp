@@ -129,7 +129,9 @@ std::optional<std::uint32_t> ParseCull(std::string_view text) {
 std::string CullToString(std::uint32_t cull) {
   std::string out;
   for (const CullName& c : kCullNames) {
-    if (cull & c.flag) out += (out.empty() ? "" : ",") + std::string(c.name);
+    if ((cull & c.flag) == 0) continue;
+    if (!out.empty()) out += ',';
+    out += c.name;
   }
   return out.empty() ? "none" : out;
 }
