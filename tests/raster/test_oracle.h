@@ -1,0 +1,202 @@
+// Test-side oracle for the rasterizer: scenes built in code, camera rays from
+// the camera's own basis (independent of scene's matrices), ray-triangle hits
+// in double, and the edge band (how far snapping may move a projected edge).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "core/core.h"
+#include "scene/scene.h"
+
+namespace tessera::raster::testing {
+
+/// A scene with one camera and no meshes.
+inline scene::Scene MakeScene(int width, int height, const scene::Camera& camera) {
+  scene::Scene s;
+  s.width = width;
+  s.height = height;
+  s.camera = camera;
+  return s;
+}
+
+/// Adds `mesh` as a new mesh with one instance placed by `model`.
+inline void AddInstance(scene::Scene& s, const scene::Mesh& mesh, const glm::dmat4& model) {
+  s.meshes.push_back(mesh);
+  scene::Instance instance;
+  instance.mesh = static_cast<std::uint32_t>(s.meshes.size() - 1);
+  instance.model = model;
+  s.instances.push_back(instance);
+}
+
+inline void AddTriangle(scene::Mesh& m, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
+  for (const glm::dvec3& p : {a, b, c}) {
+    m.indices.push_back(static_cast<std::uint32_t>(m.x.size()));
+    m.x.push_back(static_cast<float>(p.x));
+    m.y.push_back(static_cast<float>(p.y));
+    m.z.push_back(static_cast<float>(p.z));
+  }
+}
+
+/// The camera's orthonormal basis and image-plane scales, from its
+/// definition: view looks along `forward`; a sample (sx, sy) in pixels has
+/// the ray direction forward + right·a·ndc_x + up·b·ndc_y with
+/// ndc = (2 sx / W - 1, 1 - 2 sy / H), a = tan(fov/2)·W/H, b = tan(fov/2).
+/// Since dot(dir, forward) = 1, the ray parameter t is the view depth w.
+struct CameraRays {
+  glm::dvec3 eye, forward, right, up;
+  double a = 1.0, b = 1.0;
+  int width = 1, height = 1;
+  double near = 0.1, far = 100.0;
+
+  explicit CameraRays(const scene::Scene& s) {
+    const scene::Camera& c = s.camera;
+    eye = c.eye;
+    forward = glm::normalize(c.target - c.eye);
+    right = glm::normalize(glm::cross(forward, c.up));
+    up = glm::cross(right, forward);
+    b = std::tan(c.fov_y_deg * M_PI / 360.0);
+    a = b * s.width / s.height;
+    width = s.width;
+    height = s.height;
+    near = c.near;
+    far = c.far;
+  }
+  /// Ray direction in view components (right, up, forward).
+  glm::dvec3 ViewDir(glm::dvec2 sample) const {
+    return glm::dvec3(a * (2.0 * sample.x / width - 1.0), b * (1.0 - 2.0 * sample.y / height),
+                      1.0);
+  }
+  glm::dvec3 ToView(const glm::dvec3& p) const {
+    const glm::dvec3 d = p - eye;
+    return glm::dvec3(glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward));
+  }
+  glm::dvec3 FromView(const glm::dvec3& v) const {
+    return eye + right * v.x + up * v.y + forward * v.z;
+  }
+  /// The world point at view depth w seen at screen position (sx, sy).
+  glm::dvec3 ScreenToWorld(glm::dvec2 s, double w) const { return FromView(ViewDir(s) * w); }
+};
+
+/// A triangle in view coordinates (right, up, forward = view depth).
+using ViewTriangle = std::array<glm::dvec3, 3>;
+
+/// Every triangle of the scene in view space, in submission order, with its
+/// mesh id and prim id.
+struct OracleTriangle {
+  ViewTriangle v;
+  std::uint32_t mesh_id = 0;
+  std::uint32_t prim_id = 0;
+};
+
+inline std::vector<OracleTriangle> ViewTriangles(const scene::Scene& s, const CameraRays& cam) {
+  std::vector<OracleTriangle> out;
+  for (std::size_t i = 0; i < s.instances.size(); ++i) {
+    const scene::Mesh& m = s.meshes[s.instances[i].mesh];
+    const glm::dmat4& model = s.instances[i].model;
+    for (std::size_t t = 0; t < m.num_triangles(); ++t) {
+      OracleTriangle o;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t j = m.indices[3 * t + k];
+        const glm::dvec4 p = model * glm::dvec4(m.x[j], m.y[j], m.z[j], 1.0);
+        o.v[k] = cam.ToView(glm::dvec3(p));
+      }
+      o.mesh_id = static_cast<std::uint32_t>(i);
+      o.prim_id = static_cast<std::uint32_t>(t);
+      out.push_back(o);
+    }
+  }
+  return out;
+}
+
+/// A ray hit: view depth w and barycentrics of vertices 1 and 2.
+struct Hit {
+  double w = 0.0, b1 = 0.0, b2 = 0.0;
+};
+
+/// The ray from the eye along `dir` (view space) against the triangle, in
+/// double (Cramer's rule on t·dir = v0 + b1 (v1 - v0) + b2 (v2 - v0)); the
+/// hit must lie between the near and far planes.
+inline std::optional<Hit> Intersect(const ViewTriangle& v, const glm::dvec3& dir, double near,
+                                    double far) {
+  const glm::dvec3 e1 = v[1] - v[0], e2 = v[2] - v[0];
+  const glm::dvec3 p = glm::cross(dir, e2);
+  const double det = glm::dot(e1, p);
+  if (det == 0.0) return std::nullopt;
+  const glm::dvec3 s = -v[0];
+  const double b1 = glm::dot(s, p) / det;
+  const glm::dvec3 q = glm::cross(s, e1);
+  const double b2 = glm::dot(dir, q) / det;
+  const double t = glm::dot(e2, q) / det;
+  if (b1 < 0.0 || b2 < 0.0 || b1 + b2 > 1.0 || t < near || t > far) return std::nullopt;
+  return Hit{t, b1, b2};
+}
+
+/// Distance in pixels from `sample` to the screen line g(s) = 0 of an affine
+/// function g(s) = dot(n, ViewDir(s)) - c.
+inline double AffineLineDistance(const CameraRays& cam, const glm::dvec3& n, double c,
+                                 glm::dvec2 sample) {
+  const double gx = n.x * cam.a * 2.0 / cam.width;
+  const double gy = -n.y * cam.b * 2.0 / cam.height;
+  const double g = glm::dot(n, cam.ViewDir(sample)) - c;
+  const double grad = std::sqrt(gx * gx + gy * gy);
+  return grad == 0.0 ? std::numeric_limits<double>::infinity() : std::abs(g) / grad;
+}
+
+/// Distance in pixels from `sample` to the nearest screen line that bounds the
+/// triangle's visible region: the projected lines of its three edges (the
+/// plane through the eye and the edge) and the lines where its plane meets
+/// the near and far planes. Lines, not segments: conservative.
+inline double BoundaryDistance(const CameraRays& cam, const ViewTriangle& v, glm::dvec2 sample) {
+  double d = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    d = std::min(d, AffineLineDistance(cam, glm::cross(v[k], v[(k + 1) % 3]), 0.0, sample));
+  }
+  const glm::dvec3 normal = glm::cross(v[1] - v[0], v[2] - v[0]);
+  // A point at depth w on the ray is w·dir: on the plane when w·n·dir = n·v0.
+  for (double w : {cam.near, cam.far}) {
+    d = std::min(d, AffineLineDistance(cam, normal * w, glm::dot(normal, v[0]), sample));
+  }
+  return d;
+}
+
+/// How far snapping can move the perspective-correct barycentrics inside the
+/// triangle: each vertex moves at most `snap` px, which moves the screen
+/// weights by at most 3·snap / (smallest altitude), and the perspective
+/// division scales that by at most w_max / w_min. Infinite for a triangle
+/// not entirely in front of the near plane (its clipped pieces differ).
+inline double BaryTolerance(const CameraRays& cam, const ViewTriangle& v, double snap) {
+  glm::dvec2 s[3];
+  double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    if (v[k].z < cam.near) return std::numeric_limits<double>::infinity();
+    s[k] = glm::dvec2((v[k].x / (cam.a * v[k].z) + 1.0) * 0.5 * cam.width,
+                      (1.0 - v[k].y / (cam.b * v[k].z)) * 0.5 * cam.height);
+    w_min = std::min(w_min, v[k].z);
+    w_max = std::max(w_max, v[k].z);
+  }
+  const glm::dvec2 e1 = s[1] - s[0], e2 = s[2] - s[0];
+  const double area2 = std::abs(e1.x * e2.y - e1.y * e2.x);
+  const double longest = std::max({glm::length(e1), glm::length(e2), glm::length(s[2] - s[1])});
+  return 3.0 * snap * (longest / area2) * (w_max / w_min) + 1e-5;
+}
+
+/// The edge band of the glossary, 2^-(bits+1)·√2 px, plus slack for the
+/// double rounding of projection and clipping.
+inline double EdgeBand(int bits) { return std::ldexp(1.0, -(bits + 1)) * std::sqrt(2.0) + 1e-7; }
+
+/// A pattern of four samples on the 1/16 grid, one of them on the pixel corner.
+inline SamplePattern FourSamples() {
+  return SamplePattern{{glm::dvec2(0.0, 0.0), glm::dvec2(0.375, 0.125), glm::dvec2(0.625, 0.5),
+                        glm::dvec2(0.1875, 0.8125)}};
+}
+
+}  // namespace tessera::raster::testing
