@@ -240,8 +240,9 @@ Json ParseJson(const std::string& text, const std::string& where) {
   };
   try {
     return Json::parse(text, callback);
-  } catch (const Json::parse_error& e) {
-    // what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
+  } catch (const Json::exception& e) {
+    // what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+    // (or out_of_range.406 for a number such as 1e999 that overflows a double).
     std::string message = e.what();
     const std::size_t bracket = message.find("] ");
     if (bracket != std::string::npos) message = message.substr(bracket + 2);
