@@ -42,18 +42,18 @@ WorkloadPart Part(const std::string& kind, std::int64_t triangles, const glm::dm
 
 double Quantize(double v) { return std::round(v * 1024.0) / 1024.0; }
 
-// 64 spheres (~20k triangles) on a 4×4×4 grid of spacing 0.5 in [-0.75,0.75]³,
-// radius 0.28–0.34 (> half the spacing, so neighbours interpenetrate) and
-// centres jittered by up to ±0.05.
+// 64 spheres (~20k triangles) on a 4×4×4 grid of spacing 0.4 in [-0.6,0.6]³,
+// radius 0.22–0.27 (> half the spacing, so neighbours interpenetrate) and
+// centres jittered by up to ±0.04; the cluster fits the canonical view.
 std::vector<WorkloadPart> OverlappingSpheres() {
   std::vector<WorkloadPart> parts;
   SplitMix64 rng(1);
   for (int i = 0; i < 64; ++i) {
     const int gx = i % 4, gy = (i / 4) % 4, gz = i / 16;
-    const double cx = Quantize(-0.75 + 0.5 * gx + rng.Uniform(-0.05, 0.05));
-    const double cy = Quantize(-0.75 + 0.5 * gy + rng.Uniform(-0.05, 0.05));
-    const double cz = Quantize(-0.75 + 0.5 * gz + rng.Uniform(-0.05, 0.05));
-    const double r = Quantize(rng.Uniform(0.28, 0.34));
+    const double cx = Quantize(-0.6 + 0.4 * gx + rng.Uniform(-0.04, 0.04));
+    const double cy = Quantize(-0.6 + 0.4 * gy + rng.Uniform(-0.04, 0.04));
+    const double cz = Quantize(-0.6 + 0.4 * gz + rng.Uniform(-0.04, 0.04));
+    const double r = Quantize(rng.Uniform(0.22, 0.27));
     const glm::vec3 color(0.25f + 0.25f * gx, 0.25f + 0.25f * gy, 0.25f + 0.25f * gz);
     parts.push_back(Part("sphere", 20000, Translate(cx, cy, cz) * Scale(r), color));
   }
@@ -141,10 +141,10 @@ WorkloadScene DescribeWorkload(const std::string& name) {
       scene.parts.push_back(Part("sphere", 100000, Scale(r), kGlass, 0.3f));
     }
   } else if (name == "bunny") {
-    // The scan spans about [-0.5, 0.5]; doubled it is as large as sphere_100k.
+    // The scan spans about [-0.5, 0.5]; scaled by 1.6 it fills the canonical view.
     WorkloadPart part;
     part.file = kBunnyFile;
-    part.model = Scale(2.0);
+    part.model = Scale(1.6);
     scene.parts = {part};
   } else {
     scene.parts = Extreme(name, scene.camera);
