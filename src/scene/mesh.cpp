@@ -49,7 +49,9 @@ MappedFile::MappedFile(const std::filesystem::path& path, const std::string& whe
   }
   size_ = static_cast<std::size_t>(info.st_size);
   if (size_ > 0) {
-    void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    // MAP_POPULATE faults the pages in bulk: far cheaper than one fault per
+    // 4 KiB page while parsing a file of hundreds of MB.
+    void* mapped = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
     if (mapped == MAP_FAILED) {
       ::close(fd);
       Fail(where, std::string("cannot map the file: ") + std::strerror(errno));

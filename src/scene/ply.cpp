@@ -143,11 +143,24 @@ class BinaryReader {
     // Common layout: the list is the only property, a uchar count and 32-bit
     // indices; a triangle record is then exactly 13 bytes.
     const bool fast = e.properties.size() == 1 && count_size == 1 && index_size == 4;
+    const std::uint64_t num_vertices = layout.vertex->count;
+    std::vector<std::uint32_t>& indices = sink.indices();
     std::vector<std::int64_t> polygon;
     for (std::uint64_t i = 0; i < e.count; ++i) {
       if (fast && remaining() >= 13 && p_[0] == 3) {
-        sink.Triangle(i, LoadInteger<kSwap>(p_ + 1, list.type),
-                      LoadInteger<kSwap>(p_ + 5, list.type), LoadInteger<kSwap>(p_ + 9, list.type));
+        // Indices compared as unsigned: a negative int32 becomes >= 2^31 and
+        // fails the range test too; the slow call then names it.
+        const std::uint32_t a = Load<kSwap, std::uint32_t>(p_ + 1);
+        const std::uint32_t b = Load<kSwap, std::uint32_t>(p_ + 5);
+        const std::uint32_t c = Load<kSwap, std::uint32_t>(p_ + 9);
+        if ((a >= num_vertices) | (b >= num_vertices) | (c >= num_vertices)) {
+          sink.Triangle(i, LoadInteger<kSwap>(p_ + 1, list.type),
+                        LoadInteger<kSwap>(p_ + 5, list.type),
+                        LoadInteger<kSwap>(p_ + 9, list.type));
+        }
+        indices.push_back(a);
+        indices.push_back(b);
+        indices.push_back(c);
         p_ += 13;
         continue;
       }
@@ -161,7 +174,9 @@ class BinaryReader {
         const std::int64_t count = LoadInteger<kSwap>(p_, list.count_type);
         p_ += count_size;
         sink.CheckCount(i, count);
-        if (remaining() / index_size < static_cast<std::uint64_t>(count)) PlyTruncated(where_, e, i);
+        if (remaining() / index_size < static_cast<std::uint64_t>(count)) {
+          PlyTruncated(where_, e, i);
+        }
         polygon.resize(static_cast<std::size_t>(count));
         for (auto& v : polygon) {
           v = LoadInteger<kSwap>(p_, list.type);

@@ -48,7 +48,9 @@ void PutValue(std::string& out, const std::string& t, double v, bool big_endian)
     const auto u = static_cast<std::uint64_t>(v);
     std::memcpy(b, &u, 8);
   }
-  for (std::size_t k = 0; k < n; ++k) out.push_back(static_cast<char>(b[big_endian ? n - 1 - k : k]));
+  for (std::size_t k = 0; k < n; ++k) {
+    out.push_back(static_cast<char>(b[big_endian ? n - 1 - k : k]));
+  }
 }
 
 std::string Encode(const std::string& format, const std::vector<Element>& elements) {

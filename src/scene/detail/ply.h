@@ -84,6 +84,8 @@ class FaceSink {
                                                Checked(face, c)});
   }
   void Polygon(std::uint64_t face, const std::int64_t* v, std::size_t count);
+  /// The output index array, for readers that check indices themselves.
+  std::vector<std::uint32_t>& indices() { return mesh_.indices; }
 
  private:
   Mesh& mesh_;
