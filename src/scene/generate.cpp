@@ -300,7 +300,9 @@ GenerateSpec NormalizeSpec(const GenerateSpec& spec, const std::string& where) {
                     std::to_string(spec.triangles) + ")");
   }
   GenerateSpec out = spec;
-  if (out.triangles == 0) out.triangles = kind->default_triangles;
+  // Cube and plane have a fixed size: any count asks for the same mesh.
+  const bool fixed = out.kind == "cube" || out.kind == "plane";
+  if (out.triangles == 0 || fixed) out.triangles = kind->default_triangles;
   if (!kind->random) out.seed = 0;
   const auto t = static_cast<std::uint64_t>(out.triangles);
   const auto vertices = static_cast<std::uint64_t>(kind->vertices_per_tri * t) + 8;

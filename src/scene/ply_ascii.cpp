@@ -4,6 +4,7 @@
 // header that lies about its counts cannot make us allocate.
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <string_view>
 
 #include "scene/detail/ply.h"
@@ -35,7 +36,11 @@ class AsciiReader {
     if (!digits.empty() && digits[0] == '+') digits.remove_prefix(1);
     double value = 0.0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-    if (ec == std::errc::result_out_of_range) return std::stod(std::string(digits));
+    if (ec == std::errc::result_out_of_range) {
+      // Beyond double range: strtod gives ±HUGE_VAL (or 0 for underflow)
+      // without throwing; ValidateMesh then reports the non-finite value.
+      return std::strtod(std::string(digits).c_str(), nullptr);
+    }
     if (ec != std::errc() || end != digits.data() + digits.size()) BadNumber(token, e, i, prop);
     return value;
   }

@@ -157,7 +157,9 @@ class SceneParser {
         Error(path + ".file must be a non-empty string");
       }
       file = (scene.source.parent_path() / j["file"].get<std::string>()).lexically_normal();
-      key = "file:" + std::filesystem::weakly_canonical(file).string();
+      std::error_code ec;
+      const std::filesystem::path canonical = std::filesystem::weakly_canonical(file, ec);
+      key = "file:" + (ec ? file.string() : canonical.string());
     } else {
       spec = ParseGenerate(j["generate"], path + ".generate");
       key = "generate:" + spec.kind + ":" + std::to_string(spec.triangles) + ":" +

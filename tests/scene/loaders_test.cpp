@@ -240,5 +240,38 @@ TEST(SceneGltf, TruncatedAndInconsistentFilesAreErrors) {
   EXPECT_ERROR(testing::LoadPath(dir / "absent.glb"), "absent.glb", "file not found");
 }
 
+TEST(SceneGltf, CorruptedFilesNeverCrash) {
+  TempDir dir;
+  const GltfFixture fixture;
+  const std::string glb = fixture.Glb();
+  for (std::size_t n = 0; n < glb.size(); n += 7) {
+    testing::ExpectLoadsOrNamedError(dir / "prefix.glb", glb.substr(0, n));
+  }
+  const std::string gltf = fixture.DataUriGltf();
+  for (std::size_t n = 0; n < gltf.size(); n += 29) {
+    testing::ExpectLoadsOrNamedError(dir / "prefix.gltf", gltf.substr(0, n));
+  }
+  // Flip bytes of the binary chunk only, where the indices live: every
+  // value must be range-checked, whatever it is.
+  std::uint32_t seed = 5;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::string bytes = glb;
+    for (int k = 0; k < 4; ++k) {
+      seed = seed * 1664525u + 1013904223u;
+      bytes[glb.size() - 1 - seed % 100] = static_cast<char>(seed >> 24);
+    }
+    testing::ExpectLoadsOrNamedError(dir / "flipped.glb", bytes);
+  }
+}
+
+TEST(SceneObj, EveryPrefixLoadsOrFailsCleanly) {
+  TempDir dir;
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\n"
+                          "f 1//1 2//1 3//1 4//1\nf 4//1 3//1 1//1\n";
+  for (std::size_t n = 0; n < obj.size(); ++n) {
+    testing::ExpectLoadsOrNamedError(dir / "prefix.obj", obj.substr(0, n));
+  }
+}
+
 }  // namespace
 }  // namespace tessera::scene

@@ -326,6 +326,33 @@ TEST(ScenePly, AsciiParseErrorsNameTheLine) {
                "vertex 2");
 }
 
+// Every prefix and a few hundred byte-flipped copies (fixed seed) of valid
+// files in each format must load or fail with a named error, never crash.
+TEST(ScenePly, CorruptedFilesNeverCrash) {
+  TempDir dir;
+  std::mt19937 rng(99);
+  for (const char* format : kFormats) {
+    const std::string full = Encode(format, Fixture().Elements("uchar", "int"));
+    for (std::size_t n = 0; n < full.size(); ++n) {
+      testing::ExpectLoadsOrNamedError(dir / "prefix.ply", full.substr(0, n));
+    }
+    for (int trial = 0; trial < 300; ++trial) {
+      std::string bytes = full;
+      for (int k = 0; k < 3; ++k) bytes[rng() % bytes.size()] = static_cast<char>(rng() % 256);
+      testing::ExpectLoadsOrNamedError(dir / "flipped.ply", bytes);
+    }
+  }
+}
+
+TEST(ScenePly, AsciiOverflowingNumbersAreNonFinite) {
+  TempDir dir;
+  std::string text = Encode("ascii", Fixture().Elements());
+  text.replace(text.find("1.5"), 3, "1e999");
+  testing::WriteText(dir / "overflow.ply", text);
+  EXPECT_ERROR(testing::LoadPath(dir / "overflow.ply"), "overflow.ply",
+               "vertex 2 has a non-finite position (inf");
+}
+
 TEST(ScenePly, HeaderDeclaringMoreThanMemoryIsRejectedBeforeAllocating) {
   TempDir dir;
   for (const char* format : kFormats) {

@@ -69,6 +69,21 @@ inline std::string ErrorOf(const std::function<void()>& body) {
     }                                                                            \
   } while (0)
 
+/// Loads `bytes` written to `path`: passes if a mesh comes back or a
+/// tessera::Error naming the file is thrown; any other exception fails.
+inline void ExpectLoadsOrNamedError(const std::filesystem::path& path, const std::string& bytes) {
+  WriteText(path, bytes);
+  Stats stats;
+  try {
+    LoadMesh(path, LoadOptions{}, stats);
+  } catch (const tessera::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.filename().string()), std::string::npos)
+        << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << bytes.size() << " bytes: not a tessera::Error: " << e.what();
+  }
+}
+
 inline Mesh LoadPath(const std::filesystem::path& path, LoadOptions options = {}) {
   Stats stats;
   return LoadMesh(path, options, stats);
