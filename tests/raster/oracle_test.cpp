@@ -87,9 +87,12 @@ Agreement Compare(const scene::Scene& s, const RenderOptions& options,
           const double d = WindowDepth(options.depth, cam.near, cam.far, want.hit->w);
           EXPECT_NEAR(vis.depth[i], d, 2.0 * DepthResolution(options.depth, d) + 1e-12)
               << "sample " << x << "," << y << "," << k;
-          // Clipped triangles (infinite bound) are big in these scenes.
+          // A clipped triangle's bound depends on its fan pieces, which can be
+          // slivers that amplify the snap error; it still scales with the
+          // sub-pixel unit (over 150 random clipping scenes the largest error
+          // was 1.4·2^-bits), so allow 4·2^-bits.
           double tol = testing::BaryTolerance(cam, got->v, band);
-          if (std::isinf(tol)) tol = 1e-3;
+          if (std::isinf(tol)) tol = std::ldexp(4.0, -options.subpixel_bits);
           EXPECT_NEAR(vis.b1[i], want.hit->b1, tol) << x << "," << y << "," << k;
           EXPECT_NEAR(vis.b2[i], want.hit->b2, tol) << x << "," << y << "," << k;
           continue;
@@ -226,6 +229,41 @@ TEST_P(RasterBits, RandomScenesMatchRayCastingUpToEdgesAndTies) {
       EXPECT_LT(a.edge + a.tie, a.agree / 20) << "seed " << seed << " " << ToString(format);
       EXPECT_GT(a.covered, 96 * 64 * 4 / 4) << "seed " << seed;
     }
+  }
+}
+
+// Big random triangles around the camera: many cross the near plane (some
+// with vertices behind the eye), the far plane or the view's borders, some
+// reach far into the guard band.
+scene::Scene ClippingSoup(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  scene::Scene s = testing::MakeScene(80, 60, LookDownZ());
+  s.camera.far = 12.0;
+  scene::Mesh m;
+  for (int t = 0; t < 40; ++t) {
+    const double reach = (t % 8 == 0) ? 3000.0 : 6.0;
+    glm::dvec3 v[3];
+    for (glm::dvec3& p : v) p = glm::dvec3(u(rng) * reach, u(rng) * reach, -6.0 + 8.0 * u(rng));
+    testing::AddTriangle(m, v[0], v[1], v[2]);
+  }
+  testing::AddInstance(s, m, glm::dmat4(1.0));
+  return s;
+}
+
+TEST_P(RasterBits, ClippedRandomTrianglesMatchRayCasting) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const scene::Scene s = ClippingSoup(seed);
+    RenderOptions options;
+    options.subpixel_bits = GetParam();
+    options.cull = kCullNone;
+    VisibilityBuffer vis;
+    Stats stats;
+    RasterizeReference(s, options, testing::FourSamples(), vis, stats);
+    EXPECT_GT(stats.counts["triangles.clipped"], 10);
+    const Agreement a = Compare(s, options, vis);
+    EXPECT_EQ(a.unexplained, 0) << "seed " << seed;
+    EXPECT_GT(a.covered, 80 * 60 * 4 / 2) << "seed " << seed;
   }
 }
 

@@ -1,8 +1,9 @@
 // Watertightness: a closed mesh seen from outside is crossed by every
 // sample's ray as often front-facing as back-facing (the lecture's
 // back-face argument), so the front and back coverage counts must be equal
-// at every sample, and at most 1 for convex meshes. Cubes, UV spheres,
-// random convex ellipsoids and a torus, randomly rotated and placed.
+// at every sample, and at most 1 for convex meshes unless snapping flipped
+// a silhouette sliver. Cubes, UV spheres, random convex ellipsoids and a
+// torus, randomly rotated and placed.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -13,6 +14,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
+#include "raster/detail/fixed.h"
 #include "raster/raster.h"
 #include "raster/test_oracle.h"
 
@@ -53,7 +55,8 @@ scene::Mesh UvSphere(int stacks, int slices) {
     const double theta = M_PI * i / stacks;
     for (int j = 0; j < slices; ++j) {
       const double phi = 2.0 * M_PI * j / slices;
-      b.Vertex({std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi)});
+      b.Vertex({std::sin(theta) * std::cos(phi), std::cos(theta),
+                -std::sin(theta) * std::sin(phi)});
     }
   }
   const std::uint32_t south = b.Vertex({0, -1, 0});
@@ -155,8 +158,36 @@ Placement RandomPlacement(std::mt19937_64& rng, double radius, double near) {
   return {model, distance};
 }
 
-// Renders coverage counts and checks front == back everywhere (and <= 1 for
-// convex meshes); returns the number of covered samples.
+// Snapped bounding boxes of the triangles whose winding snapping reversed
+// (or made zero): near the silhouette such a sliver folds over its
+// neighbours, so a convex mesh may cover a sample twice from one side there.
+// Projected with the test's own camera math, snapped with the grid's rule.
+std::vector<std::array<detail::FixedPoint, 2>> FlippedBoxes(const scene::Scene& s, int bits) {
+  const testing::CameraRays cam(s);
+  std::vector<std::array<detail::FixedPoint, 2>> boxes;
+  for (const testing::OracleTriangle& t : testing::ViewTriangles(s, cam)) {
+    glm::dvec2 p[3];
+    detail::FixedPoint f[3];
+    for (int k = 0; k < 3; ++k) {
+      p[k] = glm::dvec2((t.v[k].x / (cam.a * t.v[k].z) + 1.0) * 0.5 * cam.width,
+                        (1.0 - t.v[k].y / (cam.b * t.v[k].z)) * 0.5 * cam.height);
+      f[k] = {detail::SnapToFixed(p[k].x, bits), detail::SnapToFixed(p[k].y, bits)};
+    }
+    const double area =
+        (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[1].y - p[0].y) * (p[2].x - p[0].x);
+    const std::int64_t snapped = detail::TwiceSignedArea(f[0], f[1], f[2]);
+    if ((area > 0) == (snapped > 0) && (area < 0) == (snapped < 0)) continue;
+    boxes.push_back({detail::FixedPoint{std::min({f[0].x, f[1].x, f[2].x}),
+                                        std::min({f[0].y, f[1].y, f[2].y})},
+                     detail::FixedPoint{std::max({f[0].x, f[1].x, f[2].x}),
+                                        std::max({f[0].y, f[1].y, f[2].y})}});
+  }
+  return boxes;
+}
+
+// Renders coverage counts and checks front == back everywhere and, for
+// convex meshes, at most one triangle per side except inside the box of a
+// flipped sliver; returns the number of covered samples.
 int CheckWatertight(const scene::Mesh& mesh, const glm::dmat4& model, bool convex, int bits,
                     const std::string& what) {
   scene::Camera camera;
@@ -170,18 +201,30 @@ int CheckWatertight(const scene::Mesh& mesh, const glm::dmat4& model, bool conve
   RenderOptions options;
   options.subpixel_bits = bits;
   options.cull = kCullFrustum | kCullSmall;
+  const SamplePattern pattern = testing::FourSamples();
   CoverageCounts counts;
   Stats stats;
-  CountCoverage(s, options, testing::FourSamples(), counts, stats);
+  CountCoverage(s, options, pattern, counts, stats);
   EXPECT_EQ(stats.counts["triangles.clipped"], 0) << what;
+  const auto flipped = FlippedBoxes(s, bits);
   int covered = 0;
-  for (std::size_t i = 0; i < counts.front.size(); ++i) {
-    EXPECT_EQ(counts.front[i], counts.back[i]) << what << " sample " << i;
-    if (convex) {
-      EXPECT_LE(counts.front[i], 1u) << what << " sample " << i;
+  for (int y = 0; y < s.height; ++y) {
+    for (int x = 0; x < s.width; ++x) {
+      for (int k = 0; k < pattern.count(); ++k) {
+        const std::size_t i = counts.Index(x, y, k);
+        EXPECT_EQ(counts.front[i], counts.back[i]) << what << " sample " << x << "," << y;
+        covered += counts.front[i] > 0;
+        if (!convex || counts.front[i] <= 1) continue;
+        const glm::dvec2 p = glm::dvec2(x, y) + pattern.offsets[k];
+        const detail::FixedPoint f{detail::SnapToFixed(p.x, bits), detail::SnapToFixed(p.y, bits)};
+        const bool explained = std::any_of(flipped.begin(), flipped.end(), [&f](const auto& b) {
+          return b[0].x <= f.x && f.x <= b[1].x && b[0].y <= f.y && f.y <= b[1].y;
+        });
+        EXPECT_TRUE(explained) << what << ": " << counts.front[i] << " front faces at " << x
+                               << "," << y << "," << k << " and no flipped sliver there";
+        if (::testing::Test::HasFailure()) return covered;
+      }
     }
-    covered += counts.front[i] > 0;
-    if (::testing::Test::HasFailure()) return covered;
   }
   return covered;
 }
@@ -192,7 +235,7 @@ TEST(Raster, ClosedConvexMeshesCoverEachSampleOncePerSide) {
   const scene::Mesh cube = Cube(), sphere = UvSphere(12, 20);
   ASSERT_TRUE(IsConvexOutward(cube));
   ASSERT_TRUE(IsConvexOutward(sphere));
-  for (int trial = 0; trial < 24; ++trial) {
+  for (int trial = 0; trial < 60; ++trial) {
     const scene::Mesh ellipsoid = Ellipsoid(2, {radius(rng), radius(rng), radius(rng)});
     ASSERT_TRUE(IsConvexOutward(ellipsoid));
     const int bits = (trial % 3 == 0) ? 4 : (trial % 3 == 1) ? 8 : 16;
@@ -211,7 +254,7 @@ TEST(Raster, ClosedConvexMeshesCoverEachSampleOncePerSide) {
 TEST(Raster, ClosedNonConvexMeshHasEqualFrontAndBackCoverage) {
   std::mt19937_64 rng(7);
   const scene::Mesh torus = Torus(1.0, 0.35, 24, 12);
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < 30; ++trial) {
     const Placement p = RandomPlacement(rng, 1.35, 0.1);
     const int bits = (trial % 2 == 0) ? 4 : 8;
     const std::string what = "torus trial " + std::to_string(trial);
