@@ -22,17 +22,56 @@ std::string FirstLine(const std::string& text) {
   return line;
 }
 
-}  // namespace
+// OBJ indexes positions and normals separately; a mesh vertex is a
+// (position, normal) pair. Without normals positions map one to one.
+Mesh SharedPositions(const tinyobj::ObjReader& reader, std::size_t corners) {
+  const tinyobj::attrib_t& attrib = reader.GetAttrib();
+  const std::size_t num_positions = attrib.vertices.size() / 3;
+  Mesh mesh;
+  mesh.indices.reserve(corners);
+  mesh.x.resize(num_positions);
+  mesh.y.resize(num_positions);
+  mesh.z.resize(num_positions);
+  for (std::size_t v = 0; v < num_positions; ++v) {
+    mesh.x[v] = attrib.vertices[3 * v];
+    mesh.y[v] = attrib.vertices[3 * v + 1];
+    mesh.z[v] = attrib.vertices[3 * v + 2];
+  }
+  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
+    for (const tinyobj::index_t& idx : shape.mesh.indices) {
+      mesh.indices.push_back(static_cast<std::uint32_t>(idx.vertex_index));
+    }
+  }
+  return mesh;
+}
 
-Mesh LoadObj(const std::filesystem::path& path, const std::string& where) {
-  const MappedFile file(path, where);
-  const std::string text(reinterpret_cast<const char*>(file.data()), file.size());
-  tinyobj::ObjReaderConfig config;
-  config.triangulate = true;
-  config.vertex_color = false;
-  tinyobj::ObjReader reader;
-  // Materials come from the scene file, so no .mtl is read (empty mtl text).
-  const bool ok = reader.ParseFromString(text, "", config);
+Mesh PairedVertices(const tinyobj::ObjReader& reader, std::size_t corners) {
+  const tinyobj::attrib_t& attrib = reader.GetAttrib();
+  Mesh mesh;
+  mesh.indices.reserve(corners);
+  std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
+  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
+    for (const tinyobj::index_t& idx : shape.mesh.indices) {
+      const std::uint64_t key = (static_cast<std::uint64_t>(idx.vertex_index) << 32) |
+                                static_cast<std::uint32_t>(idx.normal_index);
+      auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(mesh.x.size()));
+      if (inserted) {
+        const auto p = static_cast<std::size_t>(idx.vertex_index);
+        const auto n = static_cast<std::size_t>(idx.normal_index);
+        mesh.x.push_back(attrib.vertices[3 * p]);
+        mesh.y.push_back(attrib.vertices[3 * p + 1]);
+        mesh.z.push_back(attrib.vertices[3 * p + 2]);
+        mesh.nx.push_back(attrib.normals[3 * n]);
+        mesh.ny.push_back(attrib.normals[3 * n + 1]);
+        mesh.nz.push_back(attrib.normals[3 * n + 2]);
+      }
+      mesh.indices.push_back(it->second);
+    }
+  }
+  return mesh;
+}
+
+void CheckParse(const tinyobj::ObjReader& reader, bool ok, const std::string& where) {
   if (!ok || !reader.Error().empty()) {
     Fail(where, "OBJ parse error: " + FirstLine(reader.Error().empty() ? "unknown error"
                                                                         : reader.Error()));
@@ -46,6 +85,19 @@ Mesh LoadObj(const std::filesystem::path& path, const std::string& where) {
                                                         : line_start + 1)));
     }
   }
+}
+
+}  // namespace
+
+Mesh LoadObj(const std::filesystem::path& path, const std::string& where) {
+  const MappedFile file(path, where);
+  const std::string text(reinterpret_cast<const char*>(file.data()), file.size());
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  tinyobj::ObjReader reader;
+  // Materials come from the scene file, so no .mtl is read (empty mtl text).
+  CheckParse(reader, reader.ParseFromString(text, "", config), where);
   const tinyobj::attrib_t& attrib = reader.GetAttrib();
   const std::size_t num_positions = attrib.vertices.size() / 3;
   const std::size_t num_normals = attrib.normals.size() / 3;
@@ -71,46 +123,7 @@ Mesh LoadObj(const std::filesystem::path& path, const std::string& where) {
       ++corners;
     }
   }
-  Mesh mesh;
-  mesh.indices.reserve(corners);
-  // Positions and normals are indexed separately in OBJ; a mesh vertex is a
-  // (position, normal) pair. Without normals positions map one to one.
-  if (!normals) {
-    mesh.x.resize(num_positions);
-    mesh.y.resize(num_positions);
-    mesh.z.resize(num_positions);
-    for (std::size_t v = 0; v < num_positions; ++v) {
-      mesh.x[v] = attrib.vertices[3 * v];
-      mesh.y[v] = attrib.vertices[3 * v + 1];
-      mesh.z[v] = attrib.vertices[3 * v + 2];
-    }
-    for (const tinyobj::shape_t& shape : reader.GetShapes()) {
-      for (const tinyobj::index_t& idx : shape.mesh.indices) {
-        mesh.indices.push_back(static_cast<std::uint32_t>(idx.vertex_index));
-      }
-    }
-    return mesh;
-  }
-  std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
-  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
-    for (const tinyobj::index_t& idx : shape.mesh.indices) {
-      const std::uint64_t key = (static_cast<std::uint64_t>(idx.vertex_index) << 32) |
-                                static_cast<std::uint32_t>(idx.normal_index);
-      auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(mesh.x.size()));
-      if (inserted) {
-        const auto p = static_cast<std::size_t>(idx.vertex_index);
-        const auto n = static_cast<std::size_t>(idx.normal_index);
-        mesh.x.push_back(attrib.vertices[3 * p]);
-        mesh.y.push_back(attrib.vertices[3 * p + 1]);
-        mesh.z.push_back(attrib.vertices[3 * p + 2]);
-        mesh.nx.push_back(attrib.normals[3 * n]);
-        mesh.ny.push_back(attrib.normals[3 * n + 1]);
-        mesh.nz.push_back(attrib.normals[3 * n + 2]);
-      }
-      mesh.indices.push_back(it->second);
-    }
-  }
-  return mesh;
+  return normals ? PairedVertices(reader, corners) : SharedPositions(reader, corners);
 }
 
 }  // namespace tessera::scene::detail
