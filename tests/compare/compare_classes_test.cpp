@@ -162,6 +162,34 @@ TEST(Compare, IntegerTiesAreOneQuantum) {
   }
 }
 
+TEST(Compare, SurfaceAtTheFarPlaneTiesWithTheClearValue) {
+  // A surface within a quantum of the far plane stores the clear value and
+  // fails the strict depth test; the truth, reaching exactly to far, sees it.
+  struct Case {
+    DepthFormat format;
+    double quanta;
+    SampleClass expected;
+  };
+  for (const Case c : {Case{DepthFormat::kU16, 0.4, SampleClass::kDepthTie},
+                       Case{DepthFormat::kU16, 3.0, SampleClass::kUnexplained},
+                       Case{DepthFormat::kF32, 0.4, SampleClass::kDepthTie}}) {
+    RenderOptions options;
+    options.depth = c.format;
+    scene::Scene scene = CompareScene();
+    const double d = 1.0 - c.quanta * DepthResolution(c.format, 1.0);
+    const double w = test::ViewDepthOf(c.format, scene.camera, d);
+    const std::uint32_t t = AddScreenTriangle(scene, {2, 34}, {62, 34}, {32, 2}, w);
+    EXPECT_EQ(ClassOf(scene, options, {32, 20}, kMiss, {t, 0}), c.expected)
+        << ToString(c.format) << ", " << c.quanta << " quanta";
+    EXPECT_EQ(ClassOf(scene, options, {32, 20}, {t, 0}, kMiss), c.expected)
+        << ToString(c.format) << ", " << c.quanta << " quanta";
+  }
+  // Far from the far plane a missing surface stays unexplained.
+  scene::Scene scene = CompareScene();
+  const std::uint32_t t = AddScreenTriangle(scene, {2, 34}, {62, 34}, {32, 2}, 5.0);
+  EXPECT_EQ(ClassOf(scene, RenderOptions{}, {32, 20}, kMiss, {t, 0}), SampleClass::kUnexplained);
+}
+
 TEST(Compare, FloatTiesAreAFewSpacings) {
   for (DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
     for (double d : {0.02, 0.7}) {

@@ -27,7 +27,20 @@ SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options,
   // covers a whole sliver whose polygon lies inside the band).
   if (a != nullptr && DistanceToBoundary(a->polygon, s) <= band) return SampleClass::kEdge;
   if (b != nullptr && DistanceToBoundary(b->polygon, s) <= band) return SampleClass::kEdge;
-  if (a == nullptr || b == nullptr) return SampleClass::kUnexplained;
+  if (a == nullptr || b == nullptr) {
+    // One side sees nothing: the clear value is the far plane, so a surface
+    // whose depth the format cannot tell from the far plane stores the clear
+    // value and fails the strict depth test (u16 at d > 1 - q/2, say), while
+    // the truth's rays reach exactly to far: a tie with the far plane.
+    const ScreenTriangle* seen = a != nullptr ? a : b;
+    if (seen == nullptr || !InsideConvex(seen->polygon, s)) return SampleClass::kUnexplained;
+    const double d = cache.WindowDepthAt(*seen, s);
+    const double d_far = ClearDepth(options.depth);
+    if (!std::isfinite(d)) return SampleClass::kUnexplained;
+    return std::fabs(d - d_far) <= DepthTieTolerance(options.depth, std::fmax(d, d_far))
+               ? SampleClass::kDepthTie
+               : SampleClass::kUnexplained;
+  }
   // Depth tie: both cover the sample (no edge is within the band, so
   // "inside or within the band" is plain inside here) and their exact
   // depths are closer than the format can tell apart.
