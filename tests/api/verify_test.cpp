@@ -51,7 +51,7 @@ TEST(Api, CanonicalScenesHaveNoUnexplainedSamples) {
 TEST(Api, SubpixelPrecisionsAndBackfaceCullingStayExplained) {
   const scene::Scene s = LoadCanonical("demo", 256, 144);
   for (int bits : {4, 8, 12}) {
-    for (std::uint32_t cull : {kCullNone, kCullFrustum | kCullBackface}) {
+    for (std::uint32_t cull : {std::uint32_t{kCullNone}, kCullFrustum | kCullBackface}) {
       RenderOptions o;
       o.subpixel_bits = bits;
       o.cull = cull;

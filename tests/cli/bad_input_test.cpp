@@ -19,7 +19,7 @@ struct RunResult {
   std::string output;  // stdout and stderr
 };
 
-RunResult Run(const std::string& args) {
+RunResult RunTessera(const std::string& args) {
   const std::string cmd = std::string(TESSERA_BINARY) + " " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
@@ -58,7 +58,7 @@ class CliBadInput : public ::testing::Test {
   void ExpectRejected(const fs::path& scene, const std::string& file_part,
                       const std::string& problem) {
     const fs::path out = dir_ / "out.png";
-    const RunResult r = Run("render " + scene.string() + " -q -o " + out.string());
+    const RunResult r = RunTessera("render " + scene.string() + " -q -o " + out.string());
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find(file_part), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(problem), std::string::npos) << r.output;
@@ -102,7 +102,7 @@ TEST_F(CliBadInput, DropNonFiniteRendersAndWarns) {
   Write("n.ply", std::string(kPlyHeader) + "0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n");
   const fs::path out = dir_ / "ok.png";
   const RunResult r =
-      Run("render " + SceneWithMesh("n.ply").string() + " --drop-nonfinite -o " + out.string());
+      RunTessera("render " + SceneWithMesh("n.ply").string() + " --drop-nonfinite -o " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("dropped 1"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(out));
@@ -141,7 +141,7 @@ TEST_F(CliBadInput, ZeroImageSize) {
 TEST_F(CliBadInput, NegativeImageSizeFromTheCommandLine) {
   const fs::path scene = SceneText(R"({"meshes": [{"generate": {"kind": "cube"}}]})");
   const RunResult r =
-      Run("render " + scene.string() + " --height -5 -o " + (dir_ / "o.png").string());
+      RunTessera("render " + scene.string() + " --height -5 -o " + (dir_ / "o.png").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "o.png"));
 }
@@ -185,7 +185,7 @@ TEST_F(CliBadInput, UnknownOptionValues) {
   for (const char* bad : {"--depth f64", "--subpixel-bits 7", "--cull backfce",
                           "--front-face left", "--shading toon"}) {
     const RunResult r =
-        Run("render " + scene.string() + " " + bad + " -o " + (dir_ / "o.png").string());
+        RunTessera("render " + scene.string() + " " + bad + " -o " + (dir_ / "o.png").string());
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
     EXPECT_FALSE(fs::exists(dir_ / "o.png")) << bad;
   }
@@ -194,7 +194,7 @@ TEST_F(CliBadInput, UnknownOptionValues) {
 TEST_F(CliBadInput, UnknownImageExtensionWritesNothing) {
   const fs::path scene = SceneText(R"({"image": {"width": 32, "height": 18},
                                       "meshes": [{"generate": {"kind": "cube"}}]})");
-  const RunResult r = Run("render " + scene.string() + " -o " + (dir_ / "o.bmp").string());
+  const RunResult r = RunTessera("render " + scene.string() + " -o " + (dir_ / "o.bmp").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("o.bmp"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "o.bmp"));

@@ -16,7 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int Run(const std::string& args, std::string* output = nullptr) {
+int RunTessera(const std::string& args, std::string* output = nullptr) {
   const std::string cmd = std::string(TESSERA_BINARY) + " " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string out;
@@ -52,7 +52,7 @@ class Cli : public ::testing::Test {
 
 TEST_F(Cli, RenderWritesImageAndStats) {
   std::string out;
-  ASSERT_EQ(Run("render " + scene_.string() + " -o " + (dir_ / "a.png").string() +
+  ASSERT_EQ(RunTessera("render " + scene_.string() + " -o " + (dir_ / "a.png").string() +
                     " --stats " + (dir_ / "s.json").string(), &out), 0) << out;
   EXPECT_GT(fs::file_size(dir_ / "a.png"), 100u);
   const auto stats = nlohmann::json::parse(ReadAll(dir_ / "s.json"));
@@ -67,8 +67,8 @@ TEST_F(Cli, RenderWritesImageAndStats) {
 TEST_F(Cli, RenderIsDeterministicForPngAndExr) {
   for (const char* ext : {".png", ".exr"}) {
     const fs::path a = dir_ / (std::string("a") + ext), b = dir_ / (std::string("b") + ext);
-    ASSERT_EQ(Run("render " + scene_.string() + " -q -o " + a.string()), 0);
-    ASSERT_EQ(Run("render " + scene_.string() + " -q --threads 1 -o " + b.string()), 0);
+    ASSERT_EQ(RunTessera("render " + scene_.string() + " -q -o " + a.string()), 0);
+    ASSERT_EQ(RunTessera("render " + scene_.string() + " -q --threads 1 -o " + b.string()), 0);
     EXPECT_EQ(ReadAll(a), ReadAll(b)) << ext;
   }
 }
@@ -78,7 +78,7 @@ TEST_F(Cli, VerifyPassesAndReports) {
                               "--subpixel-bits 4"}) {
     std::string out;
     const fs::path report = dir_ / "r.json";
-    ASSERT_EQ(Run("verify " + scene_.string() + " " + options + " --json " + report.string(),
+    ASSERT_EQ(RunTessera("verify " + scene_.string() + " " + options + " --json " + report.string(),
                   &out), 0) << options << "\n" << out;
     const auto r = nlohmann::json::parse(ReadAll(report));
     EXPECT_EQ(r["samples"].get<long>(), 160 * 90);
@@ -92,20 +92,20 @@ TEST_F(Cli, VerifyPassesAndReports) {
 
 TEST_F(Cli, VerifyRejectsANegativeLimit) {
   std::string out;
-  EXPECT_EQ(Run("verify " + scene_.string() + " --max-unexplained -1", &out), 2) << out;
+  EXPECT_EQ(RunTessera("verify " + scene_.string() + " --max-unexplained -1", &out), 2) << out;
 }
 
 TEST_F(Cli, GenWritesAPlyThatInfoReads) {
   std::string out;
   const fs::path ply = dir_ / "cube.ply";
-  ASSERT_EQ(Run("gen cube -o " + ply.string(), &out), 0) << out;
-  ASSERT_EQ(Run("info " + ply.string(), &out), 0) << out;
+  ASSERT_EQ(RunTessera("gen cube -o " + ply.string(), &out), 0) << out;
+  ASSERT_EQ(RunTessera("info " + ply.string(), &out), 0) << out;
   EXPECT_NE(out.find("12"), std::string::npos) << out;
-  ASSERT_EQ(Run("gen --list", &out), 0);
+  ASSERT_EQ(RunTessera("gen --list", &out), 0);
   for (const char* name : {"cube", "sphere_100k", "soup_1m", "terrain_2m", "glass"}) {
     EXPECT_NE(out.find(name), std::string::npos) << name;
   }
-  EXPECT_EQ(Run("gen no_such_workload -o " + (dir_ / "x.ply").string(), &out), 2);
+  EXPECT_EQ(RunTessera("gen no_such_workload -o " + (dir_ / "x.ply").string(), &out), 2);
   EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
 }
 
