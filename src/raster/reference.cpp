@@ -106,6 +106,9 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
   const glm::dmat4 view_projection =
       scene::ProjectionMatrix(scene.camera, aspect, options.depth) *
       scene::ViewMatrix(scene.camera);
+  for (const char* key : {"raster.vertex", "raster.setup", "raster.tiles"}) {
+    stats.timings_ms[key] += 0.0;  // reported even for an empty scene
+  }
   detail::ClipSpaceVertices vertices;
   detail::SetupBatch batch;
   std::int64_t input = 0, written = 0;

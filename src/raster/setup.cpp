@@ -94,8 +94,8 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
 bool ClipTriangle(const SetupContext& context, std::uint16_t any_out, SetupBatch& batch) {
   std::array<geometry::ClipPlane, kNumFramePlanes> planes;
   std::size_t n = 0;
-  if (any_out & kOutNear) planes[n++] = context.planes.planes[4];
-  if (any_out & kOutFar) planes[n++] = context.planes.planes[5];
+  if (any_out & kOutNear) planes[n++] = context.planes.planes[kPlaneNear];
+  if (any_out & kOutFar) planes[n++] = context.planes.planes[kPlaneFar];
   if (!geometry::ClipPolygon(batch.polygon, std::span(planes.data(), n), batch.scratch)) {
     return false;
   }
@@ -106,7 +106,7 @@ bool ClipTriangle(const SetupContext& context, std::uint16_t any_out, SetupBatch
     guard |= ComputeOutcode(context.planes, v.position) & kOutGuardMask;
   }
   n = 0;
-  for (int i = 6; i < kNumFramePlanes; ++i) {
+  for (int i = kFirstGuardPlane; i < kNumFramePlanes; ++i) {
     if (guard & (1u << i)) planes[n++] = context.planes.planes[i];
   }
   return geometry::ClipPolygon(batch.polygon, std::span(planes.data(), n), batch.scratch);

@@ -264,5 +264,79 @@ TEST(Raster, ClosedNonConvexMeshHasEqualFrontAndBackCoverage) {
   }
 }
 
+TEST(Raster, MeshCutByNearFarAndGuardBandStaysWatertight) {
+  // A jittered grid over the floor y = -1, from behind the eye to beyond the
+  // far plane and ±1000 to the sides: triangles are clipped by near, far and
+  // (at 12 and 16 bits) the guard band. Shared clipped edges must still cover
+  // each sample exactly once wherever the floor is seen.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+  constexpr int kCells = 12;
+  constexpr double kHalf = 1000.0;
+  MeshBuilder b;
+  for (int i = 0; i <= kCells; ++i) {
+    for (int j = 0; j <= kCells; ++j) {
+      const bool rim = i == 0 || j == 0 || i == kCells || j == kCells;
+      const double x = (2.0 * (i + (rim ? 0.0 : jitter(rng))) / kCells - 1.0) * kHalf;
+      const double z = (2.0 * (j + (rim ? 0.0 : jitter(rng))) / kCells - 1.0) * kHalf;
+      b.Vertex({x, -1.0, z});
+    }
+  }
+  const auto at = [](int i, int j) { return static_cast<std::uint32_t>(i * (kCells + 1) + j); };
+  for (int i = 0; i < kCells; ++i) {
+    for (int j = 0; j < kCells; ++j) {  // counter-clockwise seen from above
+      b.Face(at(i, j), at(i, j + 1), at(i + 1, j + 1));
+      b.Face(at(i, j), at(i + 1, j + 1), at(i + 1, j));
+    }
+  }
+  scene::Camera camera;
+  camera.eye = glm::dvec3(0.0);
+  camera.target = glm::dvec3(0, -0.15, -1);
+  camera.near = 0.1;
+  camera.far = 60.0;
+  scene::Scene s = testing::MakeScene(96, 72, camera);
+  testing::AddInstance(s, b.mesh, glm::dmat4(1.0));
+  const testing::CameraRays cam(s);
+  const glm::dvec3 normal = glm::normalize(cam.ToView({0, 1, 0}) - cam.ToView({0, 0, 0}));
+  const glm::dvec3 on_floor = cam.ToView({0, -1, 0});
+  const SamplePattern pattern = testing::FourSamples();
+  for (int bits : {4, 8, 12, 16}) {
+    RenderOptions options;
+    options.subpixel_bits = bits;
+    options.cull = kCullNone;
+    CoverageCounts counts;
+    Stats stats;
+    CountCoverage(s, options, pattern, counts, stats);
+    EXPECT_GT(stats.counts["triangles.clipped"], 10);
+    int seen = 0;
+    for (int y = 0; y < s.height; ++y) {
+      for (int x = 0; x < s.width; ++x) {
+        for (int k = 0; k < pattern.count(); ++k) {
+          const std::size_t i = counts.Index(x, y, k);
+          ASSERT_EQ(counts.back[i], 0u);
+          ASSERT_LE(counts.front[i], 1u) << "bits " << bits << " at " << x << "," << y;
+          // The floor plane is seen where the ray meets it within [near, far];
+          // skip samples within the edge band of the near and far lines.
+          const glm::dvec2 p = glm::dvec2(x, y) + pattern.offsets[k];
+          const glm::dvec3 dir = cam.ViewDir(p);
+          const double w = glm::dot(normal, on_floor) / glm::dot(normal, dir);
+          bool near_boundary = false;
+          for (double plane_w : {cam.near, cam.far}) {
+            near_boundary |= testing::AffineLineDistance(cam, normal * plane_w,
+                                                         glm::dot(normal, on_floor), p) <=
+                             testing::EdgeBand(bits);
+          }
+          if (near_boundary) continue;
+          const bool floor = w >= cam.near && w <= cam.far;
+          ASSERT_EQ(counts.front[i], floor ? 1u : 0u) << "bits " << bits << " at " << x << ","
+                                                      << y << "," << k;
+          seen += floor;
+        }
+      }
+    }
+    EXPECT_GT(seen, 96 * 72);
+  }
+}
+
 }  // namespace
 }  // namespace tessera::raster

@@ -2,6 +2,23 @@
 // the guard band only when a vertex would snap out of the fixed-point range),
 // fan triangulation, snap, zero-area / backface / small cull, and the edges,
 // depth plane and attribute terms that the sample loop consumes.
+//
+// Per triangle, in this order:
+//  1. All three outcodes share a frustum bit → culled (only with
+//     kCullFrustum: a shortcut; clipping and the viewport give the same image).
+//  2. Any vertex outside near or far → clip against those planes; then any
+//     vertex outside the guard band → clip against its planes (geometry::
+//     ClipPolygon; intersections interpolated from the inside vertex). A
+//     polygon that vanishes counts as frustum-culled.
+//  3. Fan (0, k, k+1) over the polygon; each piece keeps the triangle's prim
+//     id and carries the barycentrics of its vertices in the original.
+//  4. Per piece: divide, viewport (scene::ClipToScreen), snap (llround of
+//     x·2^bits); doubled area 0 → zero-area; facing from the area's sign
+//     (TwiceSignedArea > 0 is clockwise in NDC), culled if back-facing and
+//     kCullBackface; reordered to positive winding; with kCullSmall culled if
+//     its closed fixed-point bounding box holds no sample position.
+//  5. Depth plane through the unsnapped (x_s, y_s, z/w) of the piece (the
+//     true surface), or through the snapped positions if those are collinear.
 #pragma once
 
 #include <array>

@@ -33,6 +33,10 @@ enum Outcode : std::uint16_t {
   kOutGuardMask = 0x3C0,
 };
 
+/// Indices into FramePlanes::planes (plane i sets outcode bit 1 << i).
+inline constexpr int kPlaneNear = 4;
+inline constexpr int kPlaneFar = 5;
+inline constexpr int kFirstGuardPlane = 6;
 inline constexpr int kNumFramePlanes = 10;
 
 /// The clip half-spaces of a frame, in outcode-bit order: the frustum
