@@ -3,6 +3,7 @@
 // counts each input triangle once by its fate. The sample loop (tile.cpp)
 // consumes them; nothing here touches the visibility buffer.
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <utility>
 
