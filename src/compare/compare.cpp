@@ -48,8 +48,7 @@ void ValidateInputs(const VisibilityBuffer& raster, const VisibilityBuffer& trut
                         std::string(ToString(options.depth)));
   }
   if (options.subpixel_bits < 0 || options.subpixel_bits > 30) {
-    Fail("compare", "subpixel_bits " + std::to_string(options.subpixel_bits) +
-                        " is outside 0..30");
+    Fail("compare", "subpixel_bits " + std::to_string(options.subpixel_bits) + " is outside 0..30");
   }
 }
 
@@ -127,9 +126,15 @@ Report CompareBuffers(const VisibilityBuffer& raster, const VisibilityBuffer& tr
   report.agree = report.samples - static_cast<std::int64_t>(mismatches.size());
   for (const std::size_t i : mismatches) {
     switch (report.classes[i]) {
-      case SampleClass::kEdge: ++report.edge; break;
-      case SampleClass::kDepthTie: ++report.depth_tie; break;
-      default: ++report.unexplained; break;
+      case SampleClass::kEdge:
+        ++report.edge;
+        break;
+      case SampleClass::kDepthTie:
+        ++report.depth_tie;
+        break;
+      default:
+        ++report.unexplained;
+        break;
     }
   }
   return report;

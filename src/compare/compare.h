@@ -30,7 +30,7 @@ struct Report {
   std::int64_t depth_samples = 0;
   double depth_error_max = 0.0;
   double depth_error_rms = 0.0;
-  std::vector<SampleClass> classes;   ///< one per sample, VisibilityBuffer order
+  std::vector<SampleClass> classes;  ///< one per sample, VisibilityBuffer order
 };
 
 /// Compares `raster` against `truth` (same size, pattern and depth format).

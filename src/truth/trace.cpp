@@ -1,11 +1,11 @@
 // Trace: one primary ray per sample, cast in 16-ray packets (rtcIntersect16,
 // coherent context) by TBB tasks over 64×64-pixel tiles. Each ray writes only
 // its own sample, so the buffer is identical for any thread count.
-#include <algorithm>
-#include <cstdint>
-
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdint>
 
 #include "truth/detail/tracer_impl.h"
 
@@ -19,25 +19,6 @@ constexpr int kBlockPx = 4;
 constexpr int kPacket = kBlockPx * kBlockPx;
 static_assert(kTilePx % kBlockPx == 0);
 
-// Backface filter (context filter of rtcIntersect16). Embree's geometric
-// normal is Ng = (v1 - v0) × (v2 - v0) of the vertices as stored, i.e. after
-// the model matrix, so a mirroring model flips it exactly as it flips the
-// rasterizer's screen-space signed area. A CCW-in-NDC front face has Ng
-// pointing towards the eye, against the ray: dot(Ng, dir) < 0. Edge-on hits
-// (dot = 0) have zero screen area, which the rasterizer never draws.
-template <bool kCcwFront>
-void BackfaceFilter(const RTCFilterFunctionNArguments* args) {
-  const unsigned n = args->N;
-  for (unsigned i = 0; i < n; ++i) {
-    if (args->valid[i] == 0) continue;
-    const float dot = RTCHitN_Ng_x(args->hit, n, i) * RTCRayN_dir_x(args->ray, n, i) +
-                      RTCHitN_Ng_y(args->hit, n, i) * RTCRayN_dir_y(args->ray, n, i) +
-                      RTCHitN_Ng_z(args->hit, n, i) * RTCRayN_dir_z(args->ray, n, i);
-    const bool front = kCcwFront ? dot < 0.0f : dot > 0.0f;
-    if (!front) args->valid[i] = 0;
-  }
-}
-
 // What every tile task reads: the BVH, the ray frame and the near/far span.
 struct TraceJob {
   RTCScene scene;
@@ -45,11 +26,42 @@ struct TraceJob {
   double near;
   double far;
   const SamplePattern* pattern;
-  RTCFilterFunctionN filter;
+  const std::vector<detail::Pieces>* pieces;  ///< geomID n + i: pieces of instance i
+  const detail::GeometryView* views;
+  detail::Cull cull;
+  bool needs_filter;
   VisibilityBuffer* out;
 };
 
-void TracePacket(const TraceJob& job, RTCIntersectContext& context, int bx, int by,
+// Writes one hit: geometry i < n is instance i itself; geometry n + i holds
+// the pieces of instance i's split triangles, mapped back to the triangle
+// (Embree's u, v are the weights of a piece's corners 1 and 2, and each
+// corner knows its barycentrics in the original triangle).
+void StoreHit(const TraceJob& job, std::size_t index, unsigned geom, unsigned prim, float u,
+              float v, float t) {
+  VisibilityBuffer& out = *job.out;
+  const std::size_t n = job.pieces->size();
+  if (geom < n) {
+    out.mesh_id[index] = geom;
+    out.prim_id[index] = prim;
+    out.b1[index] = u;
+    out.b2[index] = v;
+  } else {
+    const detail::Pieces& p = (*job.pieces)[geom - n];
+    const glm::dvec2 b = (1.0 - double(u) - double(v)) * p.bary[3 * std::size_t{prim}] +
+                         double(u) * p.bary[3 * std::size_t{prim} + 1] +
+                         double(v) * p.bary[3 * std::size_t{prim} + 2];
+    out.mesh_id[index] = static_cast<std::uint32_t>(geom - n);
+    out.prim_id[index] = p.prim[prim];
+    out.b1[index] = static_cast<float>(b.x);
+    out.b2[index] = static_cast<float>(b.y);
+  }
+  // t is the view depth w because the direction's view-space z is -1.
+  out.depth[index] =
+      StoreDepth(out.depth_format, WindowDepth(out.depth_format, job.near, job.far, t));
+}
+
+void TracePacket(const TraceJob& job, detail::FilterContext& context, int bx, int by,
                  const glm::ivec2& end, int s) {
   const glm::dvec2 offset = job.pattern->offsets[s];
   const auto tnear = static_cast<float>(job.near);
@@ -60,9 +72,9 @@ void TracePacket(const TraceJob& job, RTCIntersectContext& context, int bx, int 
     const int px = bx + k % kBlockPx;
     const int py = by + k / kBlockPx;
     valid[k] = (px < end.x && py < end.y) ? -1 : 0;
-    const glm::dvec3 dir =
-        valid[k] ? detail::SampleDirection(*job.frame, glm::dvec2(px, py) + offset)
-                 : glm::dvec3(0.0, 0.0, -1.0);
+    const glm::dvec3 dir = valid[k]
+                               ? detail::SampleDirection(*job.frame, glm::dvec2(px, py) + offset)
+                               : glm::dvec3(0.0, 0.0, -1.0);
     packet.ray.org_x[k] = packet.ray.org_y[k] = packet.ray.org_z[k] = 0.0f;
     packet.ray.dir_x[k] = static_cast<float>(dir.x);
     packet.ray.dir_y[k] = static_cast<float>(dir.y);
@@ -76,29 +88,22 @@ void TracePacket(const TraceJob& job, RTCIntersectContext& context, int bx, int 
     packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
     packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
-  context.filter = job.filter;
-  rtcIntersect16(valid, job.scene, &context, &packet);
-
-  VisibilityBuffer& out = *job.out;
-  const DepthFormat format = out.depth_format;
+  rtcIntersect16(valid, job.scene, &context.base, &packet);
   for (int k = 0; k < kPacket; ++k) {
     if (!valid[k] || packet.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-    const std::size_t i = out.Index(bx + k % kBlockPx, by + k / kBlockPx, s);
-    out.mesh_id[i] = packet.hit.geomID[k];
-    out.prim_id[i] = packet.hit.primID[k];
-    // Embree's u, v are the barycentric weights of vertices 1 and 2.
-    out.b1[i] = packet.hit.u[k];
-    out.b2[i] = packet.hit.v[k];
-    // t is the view depth w because the direction's view-space z is -1.
-    out.depth[i] =
-        StoreDepth(format, WindowDepth(format, job.near, job.far, packet.ray.tfar[k]));
+    StoreHit(job, job.out->Index(bx + k % kBlockPx, by + k / kBlockPx, s), packet.hit.geomID[k],
+             packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k], packet.ray.tfar[k]);
   }
 }
 
 void TraceTile(const TraceJob& job, int tx, int ty) {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  detail::FilterContext context;
+  rtcInitIntersectContext(&context.base);
+  context.base.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  // Without culling and flagged triangles the filter would accept every hit.
+  context.base.filter = job.needs_filter ? &detail::HitFilter : nullptr;
+  context.geometries = job.views;
+  context.cull = job.cull;
   const int x0 = tx * kTilePx;
   const int y0 = ty * kTilePx;
   const glm::ivec2 end(std::min(x0 + kTilePx, job.out->width),
@@ -127,13 +132,23 @@ void Tracer::Trace(const SamplePattern& pattern, bool cull_backfaces, Visibility
   ScopedTimer timer(stats, "truth.trace");
   const scene::Scene& scene = impl_->scene;
   out.Reset(scene.width, scene.height, pattern, impl_->options.depth);
-  RTCFilterFunctionN filter = nullptr;
+  detail::Cull cull = detail::Cull::kNone;
   if (cull_backfaces) {
-    filter = impl_->options.front_face == FrontFace::kCcw ? &BackfaceFilter<true>
-                                                          : &BackfaceFilter<false>;
+    cull = impl_->options.front_face == FrontFace::kCcw ? detail::Cull::kKeepCcw
+                                                        : detail::Cull::kKeepCw;
   }
-  const TraceJob job{impl_->rtc_scene.get(), &impl_->frame, scene.camera.near,
-                     scene.camera.far, &pattern, filter, &out};
+  bool needs_filter = cull != detail::Cull::kNone;
+  for (const detail::GeometryView& v : impl_->views) needs_filter = needs_filter || v.any_flags();
+  const TraceJob job{impl_->rtc_scene.get(),
+                     &impl_->frame,
+                     scene.camera.near,
+                     scene.camera.far,
+                     &pattern,
+                     &impl_->pieces,
+                     impl_->views.data(),
+                     cull,
+                     needs_filter,
+                     &out};
   const int tiles_x = (scene.width + kTilePx - 1) / kTilePx;
   const int tiles_y = (scene.height + kTilePx - 1) / kTilePx;
   impl_->arena.execute([&] {

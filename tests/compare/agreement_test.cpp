@@ -69,7 +69,8 @@ scene::Scene RandomScene(std::uint64_t seed) {
 
   // Coplanar surfaces with different ids (z-fighting): one grid twice, and a
   // differently tessellated grid over the same rectangle of the same plane.
-  const glm::dvec3 origin = 0.5 * rand3(), du = glm::normalize(rand3()), n = glm::normalize(rand3());
+  const glm::dvec3 origin = 0.5 * rand3(), du = glm::normalize(rand3()),
+                   n = glm::normalize(rand3());
   const glm::dvec3 dv = glm::normalize(glm::cross(n, du));
   AddInstance(scene, Grid(origin, 1.6 * du, 1.6 * dv, 6));
   AddInstance(scene, Grid(origin, 1.6 * du, 1.6 * dv, 6));
@@ -130,8 +131,8 @@ void CheckAgreement(const scene::Scene& scene, const RenderOptions& options,
     if (report.classes[i] == compare::SampleClass::kUnexplained && shown++ < 4) {
       Explain(scene, options, raster, truth, i);
     }
-    const bool is_float = options.depth == DepthFormat::kF32 ||
-                          options.depth == DepthFormat::kF32Reversed;
+    const bool is_float =
+        options.depth == DepthFormat::kF32 || options.depth == DepthFormat::kF32Reversed;
     if (report.classes[i] != compare::SampleClass::kDepthTie || !is_float) continue;
     const std::size_t pixel = i / pattern.offsets.size();
     const glm::dvec2 s = raster.SamplePosition(static_cast<int>(pixel % raster.width),
@@ -139,12 +140,12 @@ void CheckAgreement(const scene::Scene& scene, const RenderOptions& options,
                                                static_cast<int>(i % pattern.offsets.size()));
     const double da = cache.WindowDepthAt(cache.Get(raster.mesh_id[i], raster.prim_id[i]), s);
     const double db = cache.WindowDepthAt(cache.Get(truth.mesh_id[i], truth.prim_id[i]), s);
-    tally.max_tie_spacings = std::fmax(
-        tally.max_tie_spacings,
-        std::fabs(da - db) / DepthResolution(options.depth, std::fmax(da, db)));
+    tally.max_tie_spacings =
+        std::fmax(tally.max_tie_spacings,
+                  std::fabs(da - db) / DepthResolution(options.depth, std::fmax(da, db)));
   }
-  EXPECT_EQ(report.unexplained, 0) << ToString(options.depth) << ", "
-                                   << options.subpixel_bits << " bits, cull " << cull;
+  EXPECT_EQ(report.unexplained, 0)
+      << ToString(options.depth) << ", " << options.subpixel_bits << " bits, cull " << cull;
 }
 
 TEST(Compare, RasterAgreesWithTruthOnRandomScenes) {
@@ -152,8 +153,8 @@ TEST(Compare, RasterAgreesWithTruthOnRandomScenes) {
   Tally tally;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     const scene::Scene scene = RandomScene(seed);
-    for (DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24,
-                               DepthFormat::kU16}) {
+    for (DepthFormat format :
+         {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24, DepthFormat::kU16}) {
       for (int bits : {4, 8}) {
         RenderOptions options;
         options.depth = format;
@@ -163,11 +164,12 @@ TEST(Compare, RasterAgreesWithTruthOnRandomScenes) {
       }
     }
   }
-  std::printf("mismatches %lld: edge %lld, depth tie %lld, unexplained %lld; "
-              "largest float tie %.2f spacings\n",
-              static_cast<long long>(tally.mismatches), static_cast<long long>(tally.edge),
-              static_cast<long long>(tally.ties), static_cast<long long>(tally.unexplained),
-              tally.max_tie_spacings);
+  std::printf(
+      "mismatches %lld: edge %lld, depth tie %lld, unexplained %lld; "
+      "largest float tie %.2f spacings\n",
+      static_cast<long long>(tally.mismatches), static_cast<long long>(tally.edge),
+      static_cast<long long>(tally.ties), static_cast<long long>(tally.unexplained),
+      tally.max_tie_spacings);
   EXPECT_GT(tally.edge, 0);
   EXPECT_EQ(tally.unexplained, 0);
 }

@@ -19,8 +19,8 @@ using test::CompareScene;
 using test::EmptyBuffer;
 using test::SetHit;
 
-constexpr DepthFormat kFormats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32,
-                                    DepthFormat::kU24, DepthFormat::kU16};
+constexpr DepthFormat kFormats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24,
+                                    DepthFormat::kU16};
 
 struct Ids {
   std::uint32_t mesh = kNoHit;
@@ -96,8 +96,8 @@ TEST(Compare, SliverWithinTheBandIsEdge) {
   scene::Scene scene = CompareScene();
   RenderOptions options;
   const double half = 0.2 * Band(options.subpixel_bits);
-  const std::uint32_t t = AddScreenTriangle(scene, {32.5 - half, 30.0}, {32.5 + half, 30.0},
-                                            {32.5, 5.0}, 2.0);
+  const std::uint32_t t =
+      AddScreenTriangle(scene, {32.5 - half, 30.0}, {32.5 + half, 30.0}, {32.5, 5.0}, 2.0);
   EXPECT_EQ(ClassOf(scene, options, {32, 18}, kMiss, {t, 0}), SampleClass::kEdge);
 }
 

@@ -5,7 +5,6 @@
 
 #include <array>
 #include <cstdint>
-
 #include <glm/glm.hpp>
 
 #include "core/core.h"
@@ -40,8 +39,8 @@ inline std::uint32_t AddScreenTriangle(scene::Scene& scene, glm::dvec2 a, glm::d
 /// A quad facing the camera at depth w, corners p0 (bottom-left), p1, p2, p3
 /// counter-clockwise, split along p0-p2 into prims 0 (p0 p1 p2) and 1 (p0 p2 p3).
 /// p2 must equal p1 + p3 - p0 (a parallelogram).
-inline std::uint32_t AddScreenQuad(scene::Scene& scene, glm::dvec2 p0, glm::dvec2 p1,
-                                   glm::dvec2 p3, double w) {
+inline std::uint32_t AddScreenQuad(scene::Scene& scene, glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p3,
+                                   double w) {
   const glm::dvec3 a = ScreenToWorld(scene, p0, w);
   const glm::dvec3 b = ScreenToWorld(scene, p1, w);
   const glm::dvec3 d = ScreenToWorld(scene, p3, w);
@@ -50,9 +49,8 @@ inline std::uint32_t AddScreenQuad(scene::Scene& scene, glm::dvec2 p0, glm::dvec
   model[1] = glm::dvec4(d - a, 0.0);
   model[2] = glm::dvec4(glm::cross(b - a, d - a), 0.0);
   model[3] = glm::dvec4(a, 1.0);
-  return AddInstance(scene,
-                     MakeMesh({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {0, 1, 2, 0, 2, 3}),
-                     model);
+  return AddInstance(
+      scene, MakeMesh({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, {0, 1, 2, 0, 2, 3}), model);
 }
 
 /// An empty buffer of the scene's size with one centre sample per pixel.

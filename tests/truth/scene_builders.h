@@ -5,11 +5,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <numbers>
 #include <utility>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 #include "scene/scene.h"
 
@@ -38,8 +37,7 @@ inline glm::dvec3 ScreenToWorld(const scene::Scene& scene, glm::dvec2 s, double 
   const CameraBasis b = Basis(scene);
   const double ndc_x = 2.0 * s.x / scene.width - 1.0;
   const double ndc_y = 1.0 - 2.0 * s.y / scene.height;
-  return b.eye + b.right * (ndc_x * b.tan_x * w) + b.up * (ndc_y * b.tan_y * w) +
-         b.forward * w;
+  return b.eye + b.right * (ndc_x * b.tan_x * w) + b.up * (ndc_y * b.tan_y * w) + b.forward * w;
 }
 
 /// View depth w of a world point.

@@ -57,7 +57,8 @@ TEST(Truth, RobustSphereHasNoLeaksThroughSharedEdges) {
       for (int s = 0; s < 4; ++s) {
         const std::size_t i = out.Index(x, y, s);
         const glm::dvec3 e = scene.camera.eye;
-        const glm::dvec3 dir = glm::normalize(ScreenToWorld(scene, out.SamplePosition(x, y, s), 1.0) - e);
+        const glm::dvec3 dir =
+            glm::normalize(ScreenToWorld(scene, out.SamplePosition(x, y, s), 1.0) - e);
         const double miss_distance = glm::length(glm::cross(-e, dir));
         if (miss_distance < inner) {
           ASSERT_NE(out.mesh_id[i], kNoHit) << x << "," << y;
@@ -155,14 +156,16 @@ TEST(Truth, FarFromTheOriginKeepsFloatPrecisionNearTheCamera) {
   // matrix: world coordinates near 1e6 have a float spacing of 0.0625, so
   // only camera-relative vertices can give depth to a few ulps.
   std::vector<glm::dvec3> quad;
-  for (glm::dvec2 s : {glm::dvec2(10, 54), glm::dvec2(86, 54), glm::dvec2(86, 10), glm::dvec2(10, 10)}) {
+  for (glm::dvec2 s :
+       {glm::dvec2(10, 54), glm::dvec2(86, 54), glm::dvec2(86, 10), glm::dvec2(10, 10)}) {
     quad.push_back(ScreenToWorld(scene, s, 2.345) - offset);
   }
   glm::dmat4 model(1.0);
   model[3] = glm::dvec4(offset, 1.0);
   AddInstance(scene, MakeMesh(quad, {0, 1, 2, 0, 2, 3}), model);
   const VisibilityBuffer out = TraceScene(scene, RenderOptions{}, SamplePattern::Center());
-  const double d = WindowDepth(DepthFormat::kF32Reversed, scene.camera.near, scene.camera.far, 2.345);
+  const double d =
+      WindowDepth(DepthFormat::kF32Reversed, scene.camera.near, scene.camera.far, 2.345);
   const std::size_t centre = out.Index(48, 32, 0);
   ASSERT_EQ(out.mesh_id[centre], 0u);
   EXPECT_NEAR(out.depth[centre], d, 8.0 * DepthResolution(DepthFormat::kF32Reversed, d));

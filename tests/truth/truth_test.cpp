@@ -2,6 +2,8 @@
 // depth, the near/far span of the rays, the backface filter's winding
 // convention (also under a mirroring model), watertightness in robust mode,
 // determinism, precision far from the origin and error reporting.
+#include "truth/truth.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 #include <random>
 
 #include "truth/scene_builders.h"
-#include "truth/truth.h"
 
 namespace tessera {
 namespace {
@@ -19,8 +20,8 @@ using test::MakeMesh;
 using test::MakeScene;
 using test::ScreenToWorld;
 
-constexpr DepthFormat kFormats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32,
-                                    DepthFormat::kU24, DepthFormat::kU16};
+constexpr DepthFormat kFormats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24,
+                                    DepthFormat::kU16};
 
 SamplePattern FourSamples() {
   return SamplePattern{{{0.375, 0.125}, {0.875, 0.375}, {0.125, 0.625}, {0.625, 0.875}}};
@@ -37,11 +38,10 @@ VisibilityBuffer TraceScene(const scene::Scene& scene, const RenderOptions& opti
 
 // A quad facing the camera at view depth w, covering screen [x0,x1]×[y0,y1].
 scene::Mesh ScreenQuad(const scene::Scene& scene, glm::dvec4 rect, double w) {
-  return MakeMesh({ScreenToWorld(scene, {rect.x, rect.w}, w),
-                   ScreenToWorld(scene, {rect.z, rect.w}, w),
-                   ScreenToWorld(scene, {rect.z, rect.y}, w),
-                   ScreenToWorld(scene, {rect.x, rect.y}, w)},
-                  {0, 1, 2, 0, 2, 3});
+  return MakeMesh(
+      {ScreenToWorld(scene, {rect.x, rect.w}, w), ScreenToWorld(scene, {rect.z, rect.w}, w),
+       ScreenToWorld(scene, {rect.z, rect.y}, w), ScreenToWorld(scene, {rect.x, rect.y}, w)},
+      {0, 1, 2, 0, 2, 3});
 }
 
 // Stored depth within `ulps` float spacings (float formats) or one level
@@ -69,8 +69,9 @@ TEST(Truth, QuadCoversExactlyTheSamplesInsideAtItsDepth) {
       for (int x = 0; x < scene.width; ++x) {
         for (int s = 0; s < pattern.count(); ++s) {
           const glm::dvec2 p = out.SamplePosition(x, y, s);
-          const double margin = std::fmin(std::fmin(std::fabs(p.x - rect.x), std::fabs(p.x - rect.z)),
-                                           std::fmin(std::fabs(p.y - rect.y), std::fabs(p.y - rect.w)));
+          const double margin =
+              std::fmin(std::fmin(std::fabs(p.x - rect.x), std::fabs(p.x - rect.z)),
+                        std::fmin(std::fabs(p.y - rect.y), std::fabs(p.y - rect.w)));
           if (margin <= 1e-4) continue;
           const bool inside = p.x > rect.x && p.x < rect.z && p.y > rect.y && p.y < rect.w;
           const std::size_t i = out.Index(x, y, s);
@@ -113,7 +114,8 @@ TEST(Truth, BarycentricsReproduceTheHitPoint) {
       const double w = glm::dot(hit - basis.eye, basis.forward);
       const glm::dvec3 on_ray = ScreenToWorld(scene, out.SamplePosition(x, y, 0), w);
       EXPECT_LT(glm::length(hit - on_ray), 1e-5 * w);
-      const double d = WindowDepth(DepthFormat::kF32Reversed, scene.camera.near, scene.camera.far, w);
+      const double d =
+          WindowDepth(DepthFormat::kF32Reversed, scene.camera.near, scene.camera.far, w);
       EXPECT_NEAR(out.depth[i], d, 1e-5 * d);
     }
   }

@@ -5,10 +5,9 @@
 #pragma once
 
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <unordered_map>
 #include <vector>
-
-#include <glm/glm.hpp>
 
 #include "core/core.h"
 #include "scene/scene.h"

@@ -1,16 +1,18 @@
 // State of a Tracer: the Embree device, the per-instance camera-relative
-// vertex copies and the committed BVH, plus the task arena that bounds both
-// the BVH build and the trace to options.threads.
+// vertex copies and precision pieces, the committed BVH, and the task arena
+// that bounds both the BVH build and the trace to options.threads.
 #pragma once
 
-#include <vector>
-
 #include <tbb/task_arena.h>
+
+#include <vector>
 
 #include "core/core.h"
 #include "scene/scene.h"
 #include "truth/detail/camera_rays.h"
 #include "truth/detail/embree_handles.h"
+#include "truth/detail/filter.h"
+#include "truth/detail/split.h"
 #include "truth/truth.h"
 
 namespace tessera::truth {
@@ -18,14 +20,29 @@ namespace tessera::truth {
 struct Tracer::Impl {
   Impl(const scene::Scene& scene, const RenderOptions& options);
 
+  /// Instance `i`'s triangles are Embree geometry i; the pieces that replace
+  /// its split triangles are geometry PiecesGeometry(i).
+  unsigned PiecesGeometry(std::size_t instance) const {
+    return static_cast<unsigned>(scene.instances.size() + instance);
+  }
+
+  // Adds one Embree triangle geometry over shared buffers under `id`.
+  void AttachTriangles(unsigned id, const float* xyz, std::size_t num_vertices,
+                       const std::uint32_t* indices, std::size_t num_triangles);
+  // Adds instance i's triangles and its pieces, and their filter views.
+  void AttachInstance(std::size_t i);
+
   const scene::Scene& scene;
   RenderOptions options;
   detail::RayFrame frame;
   tbb::task_arena arena;
   detail::Device device;
-  // One interleaved float3 copy per instance (see build.cpp). Declared before
-  // rtc_scene so that the BVH, which reads them, is released first.
+  // Buffers the BVH reads, declared before rtc_scene so that the BVH is
+  // released first: one interleaved float3 copy per instance (build.cpp)
+  // and the instance's precision pieces (split.h).
   std::vector<std::vector<float>> vertices;
+  std::vector<detail::Pieces> pieces;
+  std::vector<detail::GeometryView> views;  ///< per geomID, read by the filter
   detail::SceneHandle rtc_scene;
 };
 
