@@ -10,7 +10,7 @@
 #include <random>
 
 #include "compare/compare.h"
-#include "compare/detail/classify.h"
+#include "compare/diagnostics.h"
 #include "raster/raster.h"
 #include "truth/scene_builders.h"
 #include "truth/truth.h"
@@ -85,28 +85,6 @@ scene::Scene RandomScene(std::uint64_t seed) {
   return scene;
 }
 
-// Prints what the classification saw at an unexplained sample.
-void Explain(const scene::Scene& scene, const RenderOptions& options, const VisibilityBuffer& r,
-             const VisibilityBuffer& t, std::size_t i) {
-  compare::detail::TriangleCache cache(scene, options.depth);
-  const std::size_t pixel = i / r.pattern.offsets.size();
-  const int x = static_cast<int>(pixel % r.width), y = static_cast<int>(pixel / r.width);
-  const glm::dvec2 s = r.SamplePosition(x, y, static_cast<int>(i % r.pattern.offsets.size()));
-  std::printf("unexplained at (%.4f, %.4f), %s, %d bits\n", s.x, s.y,
-              std::string(ToString(options.depth)).c_str(), options.subpixel_bits);
-  for (const VisibilityBuffer* b : {&r, &t}) {
-    std::printf("  %s: mesh %u prim %u depth %.9g", b == &r ? "raster" : "truth", b->mesh_id[i],
-                b->prim_id[i], b->depth[i]);
-    if (b->mesh_id[i] != kNoHit) {
-      const auto& tri = cache.Get(b->mesh_id[i], b->prim_id[i]);
-      std::printf(" exact %.9g boundary %.3g px inside %d", cache.WindowDepthAt(tri, s),
-                  compare::detail::DistanceToBoundary(tri.polygon, s),
-                  compare::detail::InsideConvex(tri.polygon, s));
-    }
-    std::printf("\n");
-  }
-}
-
 struct Tally {
   std::int64_t mismatches = 0, edge = 0, ties = 0, unexplained = 0;
   double max_tie_spacings = 0.0;  // |d_a - d_b| / resolution over float-format ties
@@ -125,24 +103,12 @@ void CheckAgreement(const scene::Scene& scene, const RenderOptions& options,
   tally.edge += report.edge;
   tally.ties += report.depth_tie;
   tally.unexplained += report.unexplained;
-  int shown = 0;
-  compare::detail::TriangleCache cache(scene, options.depth);
-  for (std::size_t i = 0; i < report.classes.size(); ++i) {
-    if (report.classes[i] == compare::SampleClass::kUnexplained && shown++ < 4) {
-      Explain(scene, options, raster, truth, i);
-    }
-    const bool is_float =
-        options.depth == DepthFormat::kF32 || options.depth == DepthFormat::kF32Reversed;
-    if (report.classes[i] != compare::SampleClass::kDepthTie || !is_float) continue;
-    const std::size_t pixel = i / pattern.offsets.size();
-    const glm::dvec2 s = raster.SamplePosition(static_cast<int>(pixel % raster.width),
-                                               static_cast<int>(pixel / raster.width),
-                                               static_cast<int>(i % pattern.offsets.size()));
-    const double da = cache.WindowDepthAt(cache.Get(raster.mesh_id[i], raster.prim_id[i]), s);
-    const double db = cache.WindowDepthAt(cache.Get(truth.mesh_id[i], truth.prim_id[i]), s);
+  test::ExplainUnexplained(scene, options, raster, truth, report, 4);
+  const bool is_float =
+      options.depth == DepthFormat::kF32 || options.depth == DepthFormat::kF32Reversed;
+  if (is_float) {
     tally.max_tie_spacings =
-        std::fmax(tally.max_tie_spacings,
-                  std::fabs(da - db) / DepthResolution(options.depth, std::fmax(da, db)));
+        std::fmax(tally.max_tie_spacings, test::LargestTie(scene, options, raster, truth, report));
   }
   EXPECT_EQ(report.unexplained, 0)
       << ToString(options.depth) << ", " << options.subpixel_bits << " bits, cull " << cull;

@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "compare/compare.h"
+#include "compare/diagnostics.h"
 #include "raster/raster.h"
 #include "truth/truth.h"
 
@@ -47,10 +48,14 @@ TEST_P(ExtremeScene, EveryMismatchIsExplained) {
       options.cull = cull;
       const Frames f = Render(scene, options);
       const compare::Report r = compare::CompareBuffers(f.raster, f.truth, scene, options);
-      std::printf("%s %s cull %s: edge %lld, tie %lld, unexplained %lld\n", GetParam(),
-                  std::string(ToString(format)).c_str(), CullToString(cull).c_str(),
-                  static_cast<long long>(r.edge), static_cast<long long>(r.depth_tie),
-                  static_cast<long long>(r.unexplained));
+      std::printf(
+          "%s %s cull %s: edge %lld, tie %lld (largest %.2f of the resolution), "
+          "unexplained %lld\n",
+          GetParam(), std::string(ToString(format)).c_str(), CullToString(cull).c_str(),
+          static_cast<long long>(r.edge), static_cast<long long>(r.depth_tie),
+          test::LargestTie(scene, options, f.raster, f.truth, r),
+          static_cast<long long>(r.unexplained));
+      test::ExplainUnexplained(scene, options, f.raster, f.truth, r, 3);
       EXPECT_EQ(r.unexplained, 0) << ToString(format) << ", cull " << CullToString(cull);
     }
   }
