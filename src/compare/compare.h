@@ -15,7 +15,8 @@ namespace tessera::compare {
 enum class SampleClass : std::uint8_t {
   kAgree,        ///< same mesh and primitive (or both empty)
   kEdge,         ///< within the vertex-snapping band of an edge of either triangle
-  kDepthTie,     ///< both surfaces within the depth format's resolution here
+  kDepthTie,     ///< both surfaces (or the one seen and the far plane) within
+                 ///< the depth format's resolution here
   kUnexplained,  ///< a bug
 };
 
@@ -33,9 +34,10 @@ struct Report {
   std::vector<SampleClass> classes;  ///< one per sample, VisibilityBuffer order
 };
 
-/// Compares `raster` against `truth` (same size, pattern and depth format).
-/// `options` supplies subpixel_bits (the edge band is 2^-(subpixel_bits+1)
-/// pixel per vertex) and the depth format.
+/// Compares `raster` against `truth` (same size, pattern and depth format,
+/// the scene's size; otherwise Error). `options` supplies subpixel_bits (the
+/// edge band is 2^-(subpixel_bits+1)·√2 px) and the depth format, which must
+/// be the buffers'. Classes are defined in docs/verification.md.
 Report CompareBuffers(const VisibilityBuffer& raster, const VisibilityBuffer& truth,
                       const scene::Scene& scene, const RenderOptions& options);
 

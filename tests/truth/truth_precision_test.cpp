@@ -97,5 +97,58 @@ TEST(Truth, HugeTrianglesKeepTheirSharedEdgeInPlace) {
   EXPECT_GT(checked, 10000);
 }
 
+TEST(Truth, SplitTrianglesStayWatertightAndMapBackToTheirTriangle) {
+  // A floor of 5-unit quads from under the eye to beyond far: the near ones
+  // span many depth slabs and cross the sides of the view, so they are cut
+  // into pieces. No sample may fall through, and every hit must report its
+  // own triangle and barycentrics, reproducing a point on the sample's ray.
+  scene::Scene scene = MakeScene(320, 180, {0.3, 0.6, 3.0}, {0.0, 0.0, 0.0});
+  std::vector<glm::dvec3> v;
+  std::vector<std::uint32_t> idx;
+  const int n = 8;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) v.push_back({-20.0 + 5.0 * i, -0.5, -20.0 + 5.0 * j});
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const std::uint32_t a = j * (n + 1) + i;
+      idx.insert(idx.end(), {a, a + n + 1, a + n + 2, a, a + n + 2, a + 1});
+    }
+  }
+  AddInstance(scene, MakeMesh(v, idx));
+  const VisibilityBuffer out = TraceScene(scene);
+  const scene::Mesh& m = scene.meshes[0];
+  const test::CameraBasis basis = test::Basis(scene);
+  int hits = 0;
+  for (int y = 0; y < scene.height; ++y) {
+    for (int x = 0; x < scene.width; ++x) {
+      const glm::dvec3 dir = test::ScreenToWorld(scene, {x + 0.5, y + 0.5}, 1.0) - basis.eye;
+      const double t = dir.y < 0.0 ? (-0.5 - basis.eye.y) / dir.y : -1.0;  // t = view depth
+      const glm::dvec3 floor = basis.eye + t * dir;
+      const bool inside = t > 0.0 && t < 100.0 && floor.z > -19.9;
+      const std::size_t i = out.Index(x, y, 0);
+      if (!inside) continue;
+      ASSERT_NE(out.mesh_id[i], kNoHit) << "crack at " << x << "," << y;
+      const std::uint32_t* tri = &m.indices[3 * static_cast<std::size_t>(out.prim_id[i])];
+      const auto at = [&](int k) { return glm::dvec3(m.x[tri[k]], m.y[tri[k]], m.z[tri[k]]); };
+      const double b1 = out.b1[i], b2 = out.b2[i];
+      const glm::dvec3 p = (1.0 - b1 - b2) * at(0) + b1 * at(1) + b2 * at(2);
+      EXPECT_LT(glm::length(p - floor), 1e-4 * t) << x << "," << y;
+      ++hits;
+    }
+  }
+  EXPECT_GT(hits, 20000);
+}
+
+TEST(Truth, EmptySceneTracesToMisses) {
+  const scene::Scene scene = MakeScene(13, 7, {0.0, 0.0, 3.0}, {0.0, 0.0, 0.0});
+  const VisibilityBuffer out = TraceScene(scene);
+  ASSERT_EQ(out.num_samples(), 13u * 7u);
+  for (std::size_t i = 0; i < out.num_samples(); ++i) {
+    EXPECT_EQ(out.mesh_id[i], kNoHit);
+    EXPECT_EQ(out.depth[i], ClearDepth(DepthFormat::kF32Reversed));
+  }
+}
+
 }  // namespace
 }  // namespace tessera
