@@ -12,12 +12,15 @@
 namespace tessera::truth {
 
 /// Owns an Embree device and the scene's BVH. Construction builds the BVH
-/// (timed as truth.build); Trace casts rays (timed as truth.trace).
+/// (timed as truth.build) over camera-relative copies of every instance,
+/// sharing the meshes' index buffers: `scene` must outlive the Tracer. Trace
+/// casts rays (timed as truth.trace, counted as truth.rays). Both run in the
+/// Tracer's task arena of options.threads. See docs/verification.md.
 class Tracer {
  public:
-  /// options.robust_truth selects RTC_SCENE_FLAG_ROBUST; options.cull &
-  /// kCullBackface installs a filter that rejects back-facing hits with the
-  /// rasterizer's winding convention (options.front_face).
+  /// Validates the scene (Error naming the problem) and builds the BVH;
+  /// options.robust_truth selects RTC_SCENE_FLAG_ROBUST, options.depth the
+  /// stored depth format, options.front_face the winding of the backface rule.
   Tracer(const scene::Scene& scene, const RenderOptions& options, Stats& stats);
   ~Tracer();
   Tracer(const Tracer&) = delete;
