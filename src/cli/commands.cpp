@@ -22,7 +22,9 @@ class Progress {
  public:
   explicit Progress(bool quiet) : quiet_(quiet) {}
   void Say(const std::string& line) const {
-    if (!quiet_) std::cerr << "tessera: " << line << "\n";
+    if (quiet_) return;
+    std::fflush(stdout);  // keep the order of stdout and stderr when both are one pipe
+    std::cerr << "tessera: " << line << "\n";
   }
 
  private:
@@ -133,36 +135,38 @@ void PrintTable(const api::Verification& v) {
 
 }  // namespace
 
-int RunRender(const RenderArgs& args) {
+namespace {
+
+/// render and truth differ only in which visibility they compute.
+int RunImageCommand(const RenderArgs& args, bool ray_cast) {
   const Progress progress(args.common.quiet);
   const RenderOptions options = ParseOptions(args.common);
   const shade::Shading shading = ParseShadingArg(args.common.shading);
   Stats load_stats;
   const scene::Scene s = LoadWithOverrides(args.common, load_stats);
-  progress.Say("rendering " + args.common.scene_path + " (" + Describe(s, options) + ")");
-  const api::Frame frame = api::Renderer(options).Render(s);
+  progress.Say(std::string(ray_cast ? "ray casting " : "rendering ") + args.common.scene_path +
+               " (" + Describe(s, options) + ")");
+  const api::Frame frame = ray_cast
+                               ? api::Truth(s, options, (options.cull & kCullBackface) != 0)
+                               : api::Renderer(options).Render(s);
   api::WriteImage(args.output, frame, s, shading);
   WriteStats(args.common.stats_path, frame, load_stats, options);
-  progress.Say("frame " + std::to_string(Ms(frame.stats, "frame")) + " ms; wrote " +
-               args.output);
+  char line[160];
+  if (ray_cast) {
+    std::snprintf(line, sizeof line, "BVH build %.1f ms, trace %.1f ms",
+                  Ms(frame.stats, "truth.build"), Ms(frame.stats, "truth.trace"));
+  } else {
+    std::snprintf(line, sizeof line, "frame %.1f ms", Ms(frame.stats, "frame"));
+  }
+  progress.Say(std::string(line) + "; wrote " + args.output);
   return kExitOk;
 }
 
-int RunTruth(const RenderArgs& args) {
-  const Progress progress(args.common.quiet);
-  const RenderOptions options = ParseOptions(args.common);
-  const shade::Shading shading = ParseShadingArg(args.common.shading);
-  Stats load_stats;
-  const scene::Scene s = LoadWithOverrides(args.common, load_stats);
-  progress.Say("ray casting " + args.common.scene_path + " (" + Describe(s, options) + ")");
-  const bool cull_backfaces = (options.cull & kCullBackface) != 0;
-  const api::Frame frame = api::Truth(s, options, cull_backfaces);
-  api::WriteImage(args.output, frame, s, shading);
-  WriteStats(args.common.stats_path, frame, load_stats, options);
-  progress.Say("BVH build " + std::to_string(Ms(frame.stats, "truth.build")) + " ms, trace " +
-               std::to_string(Ms(frame.stats, "truth.trace")) + " ms; wrote " + args.output);
-  return kExitOk;
-}
+}  // namespace
+
+int RunRender(const RenderArgs& args) { return RunImageCommand(args, false); }
+
+int RunTruth(const RenderArgs& args) { return RunImageCommand(args, true); }
 
 int RunVerify(const VerifyArgs& args) {
   const Progress progress(args.common.quiet);

@@ -77,6 +77,19 @@ class GltfBuilder {
     std::size_t count;
   };
 
+  // Appends a checked float VEC3 accessor to three SoA arrays. memcpy, since
+  // glTF only promises 4-byte alignment of each element.
+  static void AppendVec3(const View& v, std::vector<float>& a, std::vector<float>& b,
+                         std::vector<float>& c) {
+    for (std::size_t i = 0; i < v.count; ++i) {
+      float e[3];
+      std::memcpy(e, v.data + i * v.stride, sizeof(e));
+      a.push_back(e[0]);
+      b.push_back(e[1]);
+      c.push_back(e[2]);
+    }
+  }
+
   // Resolves an accessor to a checked byte range: every element of `count`
   // lies inside its buffer view and buffer.
   View Access(int index, int component, int type, const std::string& what) {
@@ -122,24 +135,12 @@ class GltfBuilder {
     const auto nrm = prim.attributes.find("NORMAL");
     const bool has_normals = nrm != prim.attributes.end();
     Mesh part;
-    for (std::size_t i = 0; i < positions.count; ++i) {
-      float p[3];
-      std::memcpy(p, positions.data + i * positions.stride, sizeof(p));
-      part.x.push_back(p[0]);
-      part.y.push_back(p[1]);
-      part.z.push_back(p[2]);
-    }
+    AppendVec3(positions, part.x, part.y, part.z);
     if (has_normals) {
       const View normals = Access(nrm->second, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
                                   what + " NORMAL");
       if (normals.count != positions.count) Fail(where_, what + ": NORMAL and POSITION differ");
-      for (std::size_t i = 0; i < normals.count; ++i) {
-        float n[3];
-        std::memcpy(n, normals.data + i * normals.stride, sizeof(n));
-        part.nx.push_back(n[0]);
-        part.ny.push_back(n[1]);
-        part.nz.push_back(n[2]);
-      }
+      AppendVec3(normals, part.nx, part.ny, part.nz);
     }
     Indices(prim, positions.count, what, part);
     AppendTransformed(out_, part, world);

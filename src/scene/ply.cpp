@@ -277,25 +277,16 @@ Mesh LoadPly(const std::filesystem::path& path, const std::string& where) {
   const std::size_t body_bytes = file.size() - header.body_offset;
   Mesh mesh;
   mesh.indices.reserve(3 * std::min<std::uint64_t>(num_faces, body_bytes / min_face_bytes));
-  const bool native_little = std::endian::native == std::endian::little;
-  switch (header.format) {
-    case PlyFormat::kAscii:
-      ReadPlyAsciiBody(file, header, layout, mesh, where);
-      break;
-    case PlyFormat::kBinaryLittleEndian:
-      if (native_little) {
-        ReadBinaryBody<false>(file, header, layout, mesh, where);
-      } else {
-        ReadBinaryBody<true>(file, header, layout, mesh, where);
-      }
-      break;
-    case PlyFormat::kBinaryBigEndian:
-      if (native_little) {
-        ReadBinaryBody<true>(file, header, layout, mesh, where);
-      } else {
-        ReadBinaryBody<false>(file, header, layout, mesh, where);
-      }
-      break;
+  if (header.format == PlyFormat::kAscii) {
+    ReadPlyAsciiBody(file, header, layout, mesh, where);
+  } else {
+    // Byte swapping is needed exactly when the file's order is not the machine's.
+    const bool file_little = header.format == PlyFormat::kBinaryLittleEndian;
+    if (file_little == (std::endian::native == std::endian::little)) {
+      ReadBinaryBody<false>(file, header, layout, mesh, where);
+    } else {
+      ReadBinaryBody<true>(file, header, layout, mesh, where);
+    }
   }
   return mesh;
 }
