@@ -39,6 +39,9 @@ find_package(nlohmann_json REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
+find_package(hwy REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)
 
 # tessera_module(NAME DEPS...): a static library tessera_NAME from every .cpp
 # in src/NAME, its public header src/NAME/NAME.h included as "NAME/NAME.h".
@@ -59,13 +62,15 @@ tessera_module(core PUBLIC glm::glm)
 tessera_module(scene PUBLIC tessera_core PRIVATE nlohmann_json::nlohmann_json
                tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF)
 tessera_module(geometry PUBLIC tessera_core)
-tessera_module(raster PUBLIC tessera_scene tessera_geometry tessera_core)
+tessera_module(raster PUBLIC tessera_scene tessera_geometry tessera_core
+               PRIVATE hwy::hwy TBB::tbb)
+tessera_module(visibility PUBLIC tessera_scene tessera_geometry tessera_core)
 tessera_module(truth PUBLIC tessera_scene tessera_core PRIVATE embree TBB::tbb)
 tessera_module(compare PUBLIC tessera_scene tessera_geometry tessera_core)
 tessera_module(shade PUBLIC tessera_scene tessera_core)
 tessera_module(io PUBLIC tessera_core nlohmann_json::nlohmann_json
                PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG)
-tessera_module(api PUBLIC tessera_raster tessera_truth tessera_compare tessera_shade
+tessera_module(api PUBLIC tessera_raster tessera_visibility tessera_truth tessera_compare tessera_shade
                tessera_io tessera_scene tessera_core)
 
 add_executable(tessera src/cli/main.cpp)

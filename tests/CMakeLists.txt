@@ -14,6 +14,9 @@ function(tessera_tests module kind label)
   set(target tessera_${module}_${kind}s)
   add_executable(${target} ${sources})
   target_link_libraries(${target} PRIVATE tessera_api GTest::gtest_main)
+  if(module STREQUAL "geometry")  # Clipper is the oracle of the polygon set operations
+    target_link_libraries(${target} PRIVATE PkgConfig::POLYCLIPPING)
+  endif()
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE
     TESSERA_TEST_DATA="${TESSERA_TEST_DATA}"
@@ -26,7 +29,7 @@ function(tessera_tests module kind label)
   gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(module core scene geometry raster truth compare shade io api cli)
+foreach(module core scene geometry raster visibility truth compare shade io api cli)
   tessera_tests(${module} test fast)
   tessera_tests(${module} slowtest slow)
 endforeach()
