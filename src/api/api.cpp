@@ -67,7 +67,9 @@ Verification Verify(const scene::Scene& scene, const RenderOptions& options) {
 }
 
 nlohmann::json OptionsJson(const RenderOptions& options) {
-  return {{"depth", ToString(options.depth)},
+  return {{"engine", ToString(options.engine)},
+          {"isa", options.isa},
+          {"depth", ToString(options.depth)},
           {"subpixel_bits", options.subpixel_bits},
           {"cull", CullToString(options.cull)},
           {"front_face", options.front_face == FrontFace::kCcw ? "ccw" : "cw"},

@@ -20,6 +20,8 @@ struct CommonArgs {
   std::string scene_path;
   std::optional<int> width;
   std::optional<int> height;
+  std::string engine = "default";
+  std::string isa = "auto";
   std::string depth = "f32-reversed";
   int subpixel_bits = 8;
   std::string cull = "frustum";

@@ -33,6 +33,16 @@ class Progress {
 
 RenderOptions ParseOptions(const CommonArgs& a) {
   RenderOptions o;
+  if (a.engine != "default") {
+    const auto engine = ParseEngine(a.engine);
+    if (!engine) Fail("--engine", "'" + a.engine + "' is not reference or tiled");
+    o.engine = *engine;
+  }
+  if (a.isa != "auto" && a.isa != "scalar" && a.isa != "sse4" && a.isa != "avx2" &&
+      a.isa != "avx512") {
+    Fail("--isa", "'" + a.isa + "' is not auto, scalar, sse4, avx2 or avx512");
+  }
+  o.isa = a.isa;
   const auto depth = ParseDepthFormat(a.depth);
   if (!depth) Fail("--depth", "unknown depth format '" + a.depth +
                                   "' (expected f32-reversed, f32, u24 or u16)");

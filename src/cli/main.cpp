@@ -15,6 +15,10 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
       ->required();
   cmd.add_option("--width", a.width, "Image width in pixels (overrides the scene)");
   cmd.add_option("--height", a.height, "Image height in pixels (overrides the scene)");
+  cmd.add_option("--engine", a.engine, "Rasterizer: reference or tiled (default: the fastest)")
+      ->capture_default_str();
+  cmd.add_option("--isa", a.isa, "SIMD target: auto, scalar, sse4, avx2, avx512")
+      ->capture_default_str();
   cmd.add_option("--depth", a.depth, "Depth format: f32-reversed, f32, u24, u16")
       ->capture_default_str();
   cmd.add_option("--subpixel-bits", a.subpixel_bits, "Sub-pixel grid bits: 4, 8, 12, 16")

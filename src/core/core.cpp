@@ -74,6 +74,18 @@ double DepthResolution(DepthFormat format, double d) {
   return static_cast<double>(std::nextafter(f, 2.0f)) - static_cast<double>(f);
 }
 
+// --- engines ---------------------------------------------------------------
+
+std::string_view ToString(Engine engine) {
+  return engine == Engine::kTiled ? "tiled" : "reference";
+}
+
+std::optional<Engine> ParseEngine(std::string_view text) {
+  if (text == "reference") return Engine::kReference;
+  if (text == "tiled") return Engine::kTiled;
+  return std::nullopt;
+}
+
 // --- samples and buffers ---------------------------------------------------
 
 SamplePattern SamplePattern::Center() { return SamplePattern{{glm::dvec2(0.5, 0.5)}}; }

@@ -135,8 +135,16 @@ std::string CullToString(std::uint32_t cull);
 /// (y up), as OpenGL's glFrontFace.
 enum class FrontFace { kCcw, kCw };
 
+/// Which rasterizer runs: the scalar reference (the oracle) or the parallel
+/// tiled SIMD engine, which must produce exactly the same VisibilityBuffer.
+enum class Engine { kReference, kTiled };
+std::string_view ToString(Engine engine);
+std::optional<Engine> ParseEngine(std::string_view text);
+
 /// Every knob of a frame. Each is reported in stats.
 struct RenderOptions {
+  Engine engine = Engine::kReference;
+  std::string isa = "auto";                ///< SIMD target: auto, scalar, sse4, avx2, avx512
   DepthFormat depth = DepthFormat::kF32Reversed;
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
   std::uint32_t cull = kCullFrustum;       ///< CullFlags
