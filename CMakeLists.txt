@@ -17,7 +17,7 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
-# Portable code only: SIMD is chosen at run time (Highway), never -march=native.
+# Portable code only: SIMD is chosen at run time (Highway), never for the build host.
 # Contraction is pinned off so that every build computes depth identically.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 if(TESSERA_SANITIZE)
