@@ -1,0 +1,216 @@
+// End-to-end frames against peers, in one run on the same meshes, camera and
+// 1920×1080 pixel centres: tessera (each Engine value, through api::Renderer),
+// Embree primary rays (truth::Tracer: rtcIntersect16, coherent context; BVH
+// build timed on its own) and Mesa llvmpipe (OpenGL, upload excluded). Each
+// runs depth-only and with flat shading, at 1 and 2 threads.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "api/api.h"
+#include "shade/shade.h"
+#include "truth/truth.h"
+#if TESSERA_HAVE_LLVMPIPE
+#include "detail/llvmpipe.h"
+#endif
+
+namespace {
+
+using namespace tessera;
+
+constexpr int kWidth = 1920;
+constexpr int kHeight = 1080;
+const char* const kWorkloads[] = {"sphere_1m", "soup_1m", "terrain_2m", "terrain_8m"};
+constexpr int kNumWorkloads = 4;
+
+// Arguments of every benchmark: mesh (index into kWorkloads), threads, shade
+// (0 depth only, 1 flat).
+const std::vector<std::string> kArgNames = {"mesh", "threads", "shade"};
+
+const std::string& WorkloadName(const benchmark::State& state) {
+  static const std::vector<std::string> names(std::begin(kWorkloads), std::end(kWorkloads));
+  return names.at(static_cast<std::size_t>(state.range(0)));
+}
+
+// Generating terrain_8m takes seconds, so each mesh is made once per process.
+const scene::Scene& CachedScene(const std::string& workload) {
+  static std::map<std::string, std::unique_ptr<scene::Scene>> cache;
+  auto& entry = cache[workload];
+  if (!entry) {
+    entry = std::make_unique<scene::Scene>();
+    entry->width = kWidth;
+    entry->height = kHeight;
+    if (workload.starts_with("terrain")) entry->camera.eye = {0.0, 1.2, 2.2};
+    entry->meshes.push_back(scene::GenerateWorkload(workload));
+    entry->instances.push_back(scene::Instance{});
+  }
+  return *entry;
+}
+
+std::int64_t CountCovered(const VisibilityBuffer& vb) {
+  std::int64_t n = 0;
+  for (const std::uint32_t id : vb.mesh_id) n += id != kNoHit ? 1 : 0;
+  return n;
+}
+
+// Pixels the scalar reference covers: the sanity yardstick of every peer.
+std::int64_t ReferenceCoverage(const std::string& workload) {
+  static std::map<std::string, std::int64_t> cache;
+  auto it = cache.find(workload);
+  if (it == cache.end()) {
+    const api::Frame frame = api::Renderer(RenderOptions{}).Render(CachedScene(workload));
+    it = cache.emplace(workload, CountCovered(frame.visibility)).first;
+  }
+  return it->second;
+}
+
+RenderOptions Options(const benchmark::State& state, Engine engine) {
+  RenderOptions options;
+  options.engine = engine;
+  options.threads = static_cast<int>(state.range(1));
+  return options;
+}
+
+std::string Info(const Stats& stats, const std::string& key, const std::string& fallback) {
+  const auto it = stats.info.find(key);
+  return it == stats.info.end() ? fallback : it->second;
+}
+
+void Finish(benchmark::State& state, const scene::Scene& s, const std::string& label,
+            std::int64_t covered) {
+  state.SetLabel(WorkloadName(state) + " " + label);
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(s.meshes[0].num_triangles()));
+  state.counters["triangles"] = static_cast<double>(s.meshes[0].num_triangles());
+  state.counters["covered_px"] = static_cast<double>(covered);
+  const double reference = static_cast<double>(ReferenceCoverage(WorkloadName(state)));
+  state.counters["coverage_vs_reference"] = static_cast<double>(covered) / reference;
+}
+
+// tessera through api::Renderer; the engine actually run is read back from
+// stats (a value the renderer does not dispatch yet falls back).
+void RunTessera(benchmark::State& state, Engine engine) {
+  const scene::Scene& s = CachedScene(WorkloadName(state));
+  ReferenceCoverage(WorkloadName(state));  // outside the timed loop
+  const api::Renderer renderer{Options(state, engine)};
+  const bool flat = state.range(2) != 0;
+  api::Frame frame;
+  for (auto _ : state) {
+    frame = renderer.Render(s);
+    benchmark::DoNotOptimize(frame.visibility.depth.data());
+    if (flat) {
+      const Image image = shade::Shade(frame.visibility, s, shade::Shading::kFlat);
+      benchmark::DoNotOptimize(image.pixels.data());
+    }
+  }
+  const Stats& stats = frame.stats;
+  const auto threads = stats.counts.find("threads");
+  state.counters["threads_used"] =
+      threads == stats.counts.end() ? 0.0 : static_cast<double>(threads->second);
+  const auto rasterized = stats.counts.find("triangles.rasterized");
+  state.counters["rasterized"] =
+      rasterized == stats.counts.end() ? 0.0 : static_cast<double>(rasterized->second);
+  Finish(state, s,
+         "engine=" + Info(stats, "engine", std::string(ToString(engine))) +
+             " isa=" + Info(stats, "isa", "scalar"),
+         CountCovered(frame.visibility));
+}
+
+void BM_Reference_Frame(benchmark::State& state) { RunTessera(state, Engine::kReference); }
+void BM_Tiled_Frame(benchmark::State& state) { RunTessera(state, Engine::kTiled); }
+
+void BM_Embree_BvhBuild(benchmark::State& state) {
+  const scene::Scene& s = CachedScene(WorkloadName(state));
+  const RenderOptions options = Options(state, Engine::kReference);
+  Stats stats;
+  for (auto _ : state) {
+    truth::Tracer tracer(s, options, stats);
+    benchmark::DoNotOptimize(&tracer);
+  }
+  state.SetLabel(WorkloadName(state) + " embree robust");
+  state.SetItemsProcessed(state.iterations() *
+                          static_cast<std::int64_t>(s.meshes[0].num_triangles()));
+}
+
+// One primary ray per pixel centre; flat adds tessera's shading of the hits.
+void BM_Embree_PrimaryRays(benchmark::State& state) {
+  const scene::Scene& s = CachedScene(WorkloadName(state));
+  ReferenceCoverage(WorkloadName(state));
+  Stats stats;
+  truth::Tracer tracer(s, Options(state, Engine::kReference), stats);
+  const bool flat = state.range(2) != 0;
+  VisibilityBuffer vb;
+  for (auto _ : state) {
+    tracer.Trace(SamplePattern::Center(), false, vb, stats);
+    benchmark::DoNotOptimize(vb.depth.data());
+    if (flat) {
+      const Image image = shade::Shade(vb, s, shade::Shading::kFlat);
+      benchmark::DoNotOptimize(image.pixels.data());
+    }
+  }
+  Finish(state, s, "embree rtcIntersect16 coherent robust", CountCovered(vb));
+}
+
+#if TESSERA_HAVE_LLVMPIPE
+// One llvmpipe context at a time (its thread count is fixed at creation);
+// the arguments put threads outermost so that it is rebuilt only twice.
+bench::LlvmpipeContext& Llvmpipe(int threads, const std::string& workload) {
+  static std::unique_ptr<bench::LlvmpipeContext> context;
+  static std::string uploaded;
+  if (!context || context->threads() != threads) {
+    context.reset();
+    context = std::make_unique<bench::LlvmpipeContext>(kWidth, kHeight, threads);
+    uploaded.clear();
+  }
+  if (uploaded != workload) {
+    context->Upload(CachedScene(workload));
+    uploaded = workload;
+  }
+  return *context;
+}
+
+void BM_Llvmpipe_Frame(benchmark::State& state) {
+  const scene::Scene& s = CachedScene(WorkloadName(state));
+  const std::int64_t reference = ReferenceCoverage(WorkloadName(state));
+  bench::LlvmpipeContext& gl = Llvmpipe(static_cast<int>(state.range(1)), WorkloadName(state));
+  const auto shading = state.range(2) != 0 ? bench::GlShading::kFlat
+                                           : bench::GlShading::kDepthOnly;
+  gl.DrawFrame(shading);  // warm-up: shader compilation happens on first use
+  for (auto _ : state) gl.DrawFrame(shading);
+  const std::int64_t covered = gl.CountCoveredPixels();
+  Finish(state, s, gl.renderer(), covered);
+  // The peer must really draw the same picture: llvmpipe's fill rule and
+  // tessera's agree on all but edge pixels, far below 2% of the silhouette.
+  const double ratio = static_cast<double>(covered) / static_cast<double>(reference);
+  if (std::abs(ratio - 1.0) > 0.02) {
+    state.SkipWithError(("llvmpipe covers " + std::to_string(covered) +
+                         " pixels, the reference " + std::to_string(reference)).c_str());
+  }
+}
+#endif
+
+using Family = benchmark::internal::Benchmark;
+
+void Cases(Family* b, bool threaded, bool shaded) {
+  b->ArgNames(kArgNames)->Unit(benchmark::kMillisecond)->UseRealTime();
+  for (int threads = 1; threads <= (threaded ? 2 : 1); ++threads) {
+    for (int mesh = 0; mesh < kNumWorkloads; ++mesh) {
+      for (int shade = 0; shade <= (shaded ? 1 : 0); ++shade) b->Args({mesh, threads, shade});
+    }
+  }
+}
+
+BENCHMARK(BM_Reference_Frame)->Apply([](Family* b) { Cases(b, false, true); });
+BENCHMARK(BM_Tiled_Frame)->Apply([](Family* b) { Cases(b, true, true); });
+BENCHMARK(BM_Embree_BvhBuild)->Apply([](Family* b) { Cases(b, true, false); });
+BENCHMARK(BM_Embree_PrimaryRays)->Apply([](Family* b) { Cases(b, true, true); });
+#if TESSERA_HAVE_LLVMPIPE
+BENCHMARK(BM_Llvmpipe_Frame)->Apply([](Family* b) { Cases(b, true, true); });
+#endif
+
+}  // namespace
+
+BENCHMARK_MAIN();
