@@ -14,10 +14,15 @@ Frame Renderer::Render(const scene::Scene& scene) const {
   Frame frame;
   {
     ScopedTimer frame_timer(frame.stats, "frame");
-    raster::RasterizeReference(scene, options_, SamplePattern::Center(), frame.visibility,
-                               frame.stats);
+    if (options_.engine == Engine::kTiled) {
+      raster::RasterizeTiled(scene, options_, SamplePattern::Center(), frame.visibility,
+                             frame.stats);
+    } else {
+      raster::RasterizeReference(scene, options_, SamplePattern::Center(), frame.visibility,
+                                 frame.stats);
+      frame.stats.counts["threads"] = 1;  // the reference engine is single-threaded
+    }
   }
-  frame.stats.counts["threads"] = 1;  // the reference engine is single-threaded
   frame.stats.info["depth"] = std::string(ToString(options_.depth));
   frame.stats.info["cull"] = CullToString(options_.cull);
   return frame;

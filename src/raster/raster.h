@@ -33,6 +33,17 @@ namespace tessera::raster {
 void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
                         const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats);
 
+/// The parallel tiled engine: the same contract, counters and output as
+/// RasterizeReference, bit for bit, for any options.threads and tile_px
+/// (a multiple of 8 from 8 to 1024, else Error). Additionally counts the
+/// coverage descent's 8x8 blocks (blocks.rejected, blocks.full,
+/// blocks.partial; these depend on tile_px), times raster.bin, sets
+/// counts.threads and stats.info engine=tiled, isa=<SIMD target that ran>.
+/// options.threads workers (0: all hardware threads) run in a task arena of
+/// this frame.
+void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
+                    const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats);
+
 /// Debug output: how many rasterized triangles cover each sample, separately
 /// for front- and back-facing ones, with no depth test. Indexed like
 /// VisibilityBuffer::Index. For a closed mesh seen from outside, front and

@@ -18,8 +18,6 @@ float SampleDepth(const RasterTriangle& triangle, std::int64_t sx, std::int64_t 
   return StoreDepth(format, d);
 }
 
-namespace {
-
 // Perspective-correct barycentrics of the original triangle. With screen
 // weights λ_k = e_k / area of the piece's vertices, clip w_k and original
 // barycentrics B_k:  β = Σ λ_k B_k / w_k  /  Σ λ_k / w_k. The area cancels,
@@ -33,8 +31,6 @@ glm::dvec3 PerspectiveBary(const RasterTriangle& t, std::int64_t e0, std::int64_
   const double den = (q0 + q1) + q2;
   return ((q0 * t.bary[0] + q1 * t.bary[1]) + q2 * t.bary[2]) / den;
 }
-
-}  // namespace
 
 std::int64_t RasterizeTriangle(const RasterTriangle& t, std::uint32_t mesh_id,
                                const SampleContext& context, const SampleTargets& targets) {

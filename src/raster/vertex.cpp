@@ -44,17 +44,26 @@ std::uint16_t ComputeOutcode(const FramePlanes& planes, const glm::dvec4& clip) 
 
 void TransformVertices(const scene::Mesh& mesh, const glm::dmat4& mvp,
                        const FramePlanes& planes, ClipSpaceVertices& out) {
-  const std::size_t n = mesh.num_vertices();
+  ResizeClipSpaceVertices(mesh.num_vertices(), out);
+  TransformVertexRange(mesh, mvp, planes, 0, mesh.num_vertices(), out);
+}
+
+void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out) {
   out.x.resize(n);
   out.y.resize(n);
   out.z.resize(n);
   out.w.resize(n);
   out.outcode.resize(n);
+}
+
+void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                          const FramePlanes& planes, std::size_t begin, std::size_t end,
+                          ClipSpaceVertices& out) {
   // GLM is column-major: mvp[c][r] is row r of column c.
   const auto row = [&mvp](int r, double x, double y, double z) {
     return (mvp[0][r] * x + mvp[1][r] * y) + (mvp[2][r] * z + mvp[3][r]);
   };
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     const double x = mesh.x[i];
     const double y = mesh.y[i];
     const double z = mesh.z[i];

@@ -34,6 +34,12 @@ struct SampleContext {
 float SampleDepth(const RasterTriangle& triangle, std::int64_t sx, std::int64_t sy, int bits,
                   DepthFormat format);
 
+/// Perspective-correct barycentrics (of the original triangle) at a covered
+/// sample with unbiased edge values e0, e1, e2, in a fixed operation order
+/// that every kernel reproduces.
+glm::dvec3 PerspectiveBary(const RasterTriangle& triangle, std::int64_t e0, std::int64_t e1,
+                           std::int64_t e2);
+
 /// Rasterizes one triangle of instance `mesh_id`; returns the number of
 /// samples that passed the depth test and were written.
 std::int64_t RasterizeTriangle(const RasterTriangle& triangle, std::uint32_t mesh_id,

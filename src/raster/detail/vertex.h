@@ -72,4 +72,13 @@ struct ClipSpaceVertices {
 void TransformVertices(const scene::Mesh& mesh, const glm::dmat4& mvp,
                        const FramePlanes& planes, ClipSpaceVertices& out);
 
+/// Sizes `out` for n vertices (contents unspecified until transformed).
+void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out);
+
+/// TransformVertices for vertices [begin, end) only, into an `out` already
+/// sized for the mesh: the same arithmetic, so ranges may run in parallel.
+void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                          const FramePlanes& planes, std::size_t begin, std::size_t end,
+                          ClipSpaceVertices& out);
+
 }  // namespace tessera::raster::detail

@@ -1,0 +1,225 @@
+// The tiled engine's frame: a parallel vertex stage, then passes over bounded
+// groups of triangle chunks: parallel setup (shared with the reference) and
+// binning per chunk, then one task per tile replaying the chunks' bins in
+// chunk order. Submission order, hence every depth tie, never depends on the
+// thread count, the tile size or the scheduling, so the output equals the
+// reference's bit for bit.
+#include <algorithm>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "raster/detail/bin.h"
+#include "raster/detail/frame.h"
+#include "raster/detail/setup.h"
+#include "raster/detail/tiled.h"
+#include "raster/detail/vertex.h"
+#include "raster/raster.h"
+
+namespace tessera::raster {
+
+namespace {
+
+using namespace detail;  // NOLINT: this file composes the detail stages
+
+// Triangles per chunk: enough to amortize a task and a bin array (one
+// uint32 per tile), few enough that a frame has many chunks to balance.
+constexpr std::size_t kChunkTriangles = 4096;
+// Chunks set up before the tiles consume them: bounds the frame's
+// RasterTriangles (~300 bytes each) to ~40 MB while keeping every core busy.
+constexpr std::size_t kPassChunks = 32;
+// Vertices per task of the vertex stage.
+constexpr std::size_t kVertexGrain = 16384;
+
+struct Chunk {
+  std::uint32_t instance = 0;
+  std::size_t begin = 0, end = 0;
+};
+
+// Per-chunk storage, reused by every pass (the frame's arena).
+struct ChunkState {
+  SetupBatch batch;
+  ChunkBins bins;
+  std::exception_ptr error;
+};
+
+struct Frame {
+  const scene::Scene* scene = nullptr;
+  const RenderOptions* options = nullptr;
+  SetupContext context;
+  SampleContext sample_context;
+  TileGrid grid;
+  std::vector<std::string> where;             // per instance, for messages
+  std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
+  std::vector<ClipSpaceVertices> vertices;    // per instance
+  std::vector<Chunk> chunks;
+  std::exception_ptr instance_error;          // first invalid instance, deferred
+};
+
+void ValidateTiledOptions(const scene::Scene& scene, const RenderOptions& options) {
+  if (options.tile_px < kBlockPx || options.tile_px > 1024 || options.tile_px % kBlockPx != 0) {
+    Fail(SceneWhere(scene), "tile size is " + std::to_string(options.tile_px) +
+                                " px; use a multiple of 8 from 8 to 1024 (32, 64, 128 are "
+                                "typical)");
+  }
+  if (options.threads < 0) {
+    Fail(SceneWhere(scene), "threads is " + std::to_string(options.threads) +
+                                "; use 0 (all hardware threads) or a positive count");
+  }
+}
+
+// Validates instances in order, as the reference does, but defers an error
+// so that an earlier instance's bad triangle is reported first, as there.
+void PlanChunks(Frame& f) {
+  const scene::Scene& scene = *f.scene;
+  const std::string where = SceneWhere(scene);
+  for (std::size_t i = 0; i < scene.instances.size(); ++i) {
+    f.where.push_back(where + ": instance " + std::to_string(i));
+    try {
+      f.meshes.push_back(&InstanceMesh(scene, i, f.where.back()));
+    } catch (const Error&) {
+      f.instance_error = std::current_exception();
+      return;
+    }
+    const std::size_t n = f.meshes.back()->num_triangles();
+    for (std::size_t b = 0; b < n; b += kChunkTriangles) {
+      f.chunks.push_back({static_cast<std::uint32_t>(i), b, std::min(n, b + kChunkTriangles)});
+    }
+  }
+}
+
+void TransformAll(Frame& f, Stats& stats) {
+  ScopedTimer timer(stats, "raster.vertex");
+  const glm::dmat4 view_projection = ViewProjection(*f.scene, *f.options);
+  f.vertices.resize(f.meshes.size());
+  for (std::size_t i = 0; i < f.meshes.size(); ++i) {
+    const scene::Mesh& mesh = *f.meshes[i];
+    const glm::dmat4 mvp = view_projection * f.scene->instances[i].model;
+    ResizeClipSpaceVertices(mesh.num_vertices(), f.vertices[i]);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.num_vertices(), kVertexGrain),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        TransformVertexRange(mesh, mvp, f.context.planes, r.begin(), r.end(),
+                                             f.vertices[i]);
+                      });
+  }
+}
+
+// Sets up and bins chunks [first, first + count) into states[0, count).
+void SetupPass(const Frame& f, std::size_t first, std::size_t count,
+               std::vector<ChunkState>& states, Stats& stats) {
+  {
+    ScopedTimer timer(stats, "raster.setup");
+    tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
+      const Chunk& c = f.chunks[first + k];
+      ChunkState& state = states[k];
+      state.batch.triangles.clear();
+      try {
+        const SetupSource source{f.meshes[c.instance], &f.vertices[c.instance], c.begin, c.end,
+                                 &f.where[c.instance]};
+        SetupTriangles(f.context, source, state.batch);
+      } catch (...) {
+        state.error = std::current_exception();
+      }
+    });
+  }
+  for (std::size_t k = 0; k < count; ++k) {  // the first error in submission order
+    if (states[k].error) std::rethrow_exception(states[k].error);
+  }
+  ScopedTimer timer(stats, "raster.bin");
+  tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
+    BinTriangles(f.grid, states[k].batch.triangles, states[k].bins);
+  });
+}
+
+// Replays every chunk's bin of each tile, in chunk order, one task per tile.
+void TilePass(const Frame& f, std::size_t first, std::size_t count,
+              const std::vector<ChunkState>& states, VisibilityBuffer& out,
+              std::vector<TileCounts>& tile_counts, Stats& stats) {
+  ScopedTimer timer(stats, "raster.tiles");
+  const TileGrid& g = f.grid;
+  tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
+    std::vector<TileTriangle> list;  // one allocation per tile and pass
+    for (std::size_t k = 0; k < count; ++k) {
+      const ChunkBins& bins = states[k].bins;
+      const std::uint32_t mesh_id = f.chunks[first + k].instance;
+      for (std::uint32_t r = bins.begin[tile]; r < bins.begin[tile + 1]; ++r) {
+        list.push_back({&states[k].batch.triangles[bins.refs[r]], mesh_id});
+      }
+    }
+    if (list.empty()) return;
+    TileInput input;
+    input.context = &f.sample_context;
+    input.visibility = &out;
+    input.x0 = (tile % g.tiles_x) * g.tile_px;
+    input.y0 = (tile / g.tiles_x) * g.tile_px;
+    input.x1 = std::min(input.x0 + g.tile_px, g.width) - 1;
+    input.y1 = std::min(input.y0 + g.tile_px, g.height) - 1;
+    input.triangles = list.data();
+    input.num_triangles = list.size();
+    RasterizeTileScalar(input, tile_counts[tile]);
+  });
+}
+
+void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
+  PlanChunks(f);
+  TransformAll(f, stats);
+  std::vector<ChunkState> states(std::min(kPassChunks, f.chunks.size()));
+  std::vector<TileCounts> tile_counts(f.grid.num_tiles());
+  SetupCounts counts;
+  for (std::size_t first = 0; first < f.chunks.size(); first += kPassChunks) {
+    const std::size_t count = std::min(kPassChunks, f.chunks.size() - first);
+    SetupPass(f, first, count, states, stats);
+    for (std::size_t k = 0; k < count; ++k) {
+      AccumulateCounts(counts, states[k].batch.counts);
+      states[k].batch.counts = SetupCounts{};
+    }
+    TilePass(f, first, count, states, out, tile_counts, stats);
+  }
+  if (f.instance_error) std::rethrow_exception(f.instance_error);
+  std::int64_t input = 0;
+  for (const scene::Mesh* mesh : f.meshes) input += static_cast<std::int64_t>(mesh->num_triangles());
+  AddTriangleCounts(counts, input, stats);
+  TileCounts total;  // summed in tile order
+  for (const TileCounts& c : tile_counts) {
+    total.written += c.written;
+    total.blocks_rejected += c.blocks_rejected;
+    total.blocks_full += c.blocks_full;
+    total.blocks_partial += c.blocks_partial;
+  }
+  stats.Add("samples.written", total.written);
+  stats.Add("blocks.rejected", total.blocks_rejected);
+  stats.Add("blocks.full", total.blocks_full);
+  stats.Add("blocks.partial", total.blocks_partial);
+}
+
+}  // namespace
+
+void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
+                    const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats) {
+  Frame f;
+  f.scene = &scene;
+  f.options = &options;
+  f.context = MakeSetupContext(scene, options, pattern);
+  ValidateTiledOptions(scene, options);
+  f.sample_context = SampleContext{f.context.width, f.context.subpixel_bits, options.depth,
+                                   &f.context.sample_x, &f.context.sample_y};
+  f.grid = MakeTileGrid(scene.width, scene.height, options.tile_px);
+  AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
+    out.Reset(scene.width, scene.height, pattern, options.depth);
+  });
+  for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
+    stats.timings_ms[key] += 0.0;  // reported even for an empty scene
+  }
+  const int threads = ResolveThreads(options.threads);
+  tbb::task_arena arena(threads);
+  arena.execute([&] { RunFrame(f, out, stats); });
+  stats.counts["threads"] = threads;
+  stats.info["engine"] = "tiled";
+  stats.info["isa"] = "scalar";
+}
+
+}  // namespace tessera::raster
