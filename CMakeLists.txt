@@ -67,7 +67,7 @@ tessera_module(raster PUBLIC tessera_scene tessera_geometry tessera_core
 tessera_module(visibility PUBLIC tessera_scene tessera_geometry tessera_core)
 tessera_module(truth PUBLIC tessera_scene tessera_core PRIVATE embree TBB::tbb)
 tessera_module(compare PUBLIC tessera_scene tessera_geometry tessera_core)
-tessera_module(shade PUBLIC tessera_scene tessera_core)
+tessera_module(shade PUBLIC tessera_scene tessera_core PRIVATE TBB::tbb)
 tessera_module(io PUBLIC tessera_core nlohmann_json::nlohmann_json
                PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG)
 tessera_module(api PUBLIC tessera_raster tessera_visibility tessera_truth tessera_compare tessera_shade

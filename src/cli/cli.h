@@ -31,7 +31,7 @@ struct CommonArgs {
   bool no_robust = false;
   bool drop_nonfinite = false;
   std::string stats_path;
-  std::string shading = "flat";
+  std::string shading;  ///< empty: the scene file's "shading", else flat
   bool quiet = false;
 };
 

@@ -68,9 +68,19 @@ RenderOptions ParseOptions(const CommonArgs& a) {
   return o;
 }
 
-shade::Shading ParseShadingArg(const std::string& text) {
+/// --shading when given, else the scene file's "shading", else flat. Called
+/// once before loading (scene null) so a bad option fails before any work.
+shade::Shading ParseShadingArg(const std::string& text, const scene::Scene* s = nullptr) {
+  if (text.empty()) {
+    if (s == nullptr || s->shading.empty()) return shade::Shading::kFlat;
+    const auto from_scene = shade::ParseShading(s->shading);
+    if (!from_scene) Fail(s->source.string(), "unknown shading '" + s->shading + "'");
+    return *from_scene;
+  }
   const auto shading = shade::ParseShading(text);
-  if (!shading) Fail("--shading", "'" + text + "' is not none, ambient or flat");
+  if (!shading) {
+    Fail("--shading", "'" + text + "' is not none, ambient, flat, gouraud or phong");
+  }
   return *shading;
 }
 
@@ -151,9 +161,10 @@ namespace {
 int RunImageCommand(const RenderArgs& args, bool ray_cast) {
   const Progress progress(args.common.quiet);
   const RenderOptions options = ParseOptions(args.common);
-  const shade::Shading shading = ParseShadingArg(args.common.shading);
+  ParseShadingArg(args.common.shading);
   Stats load_stats;
   const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  const shade::Shading shading = ParseShadingArg(args.common.shading, &s);
   progress.Say(std::string(ray_cast ? "ray casting " : "rendering ") + args.common.scene_path +
                " (" + Describe(s, options) + ")");
   const api::Frame frame = ray_cast
@@ -181,10 +192,11 @@ int RunTruth(const RenderArgs& args) { return RunImageCommand(args, true); }
 int RunVerify(const VerifyArgs& args) {
   const Progress progress(args.common.quiet);
   const RenderOptions options = ParseOptions(args.common);
-  const shade::Shading shading = ParseShadingArg(args.common.shading);
+  ParseShadingArg(args.common.shading);
   if (args.max_unexplained < 0) Fail("--max-unexplained", "must be 0 or more");
   Stats load_stats;
   const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  const shade::Shading shading = ParseShadingArg(args.common.shading, &s);
   progress.Say("verifying " + args.common.scene_path + " (" + Describe(s, options) + ")");
   const api::Verification v = api::Verify(s, options);
 

@@ -35,8 +35,9 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
   cmd.add_flag("--drop-nonfinite", a.drop_nonfinite,
                "Drop triangles with NaN/Inf vertices (counted) instead of failing");
   cmd.add_option("--stats", a.stats_path, "Write per-stage stats as JSON");
-  cmd.add_option("--shading", a.shading, "Image shading: none, ambient, flat")
-      ->capture_default_str();
+  cmd.add_option("--shading", a.shading,
+                 "Image shading: none, ambient, flat, gouraud, phong (default: the scene "
+                 "file's \"shading\", else flat)");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only errors");
 }
 

@@ -27,10 +27,45 @@ struct Mesh {
   bool has_normals() const { return !nx.empty(); }
 };
 
+/// Surface appearance for the local illumination model of shade/ (Phong 1975,
+/// as in the lecture): I = C·ka·Ia + Σ Il·(C·kd·max(0, N·L) + ks·max(0, R·V)^shininess).
+/// The defaults (ka = kd = 1, ks = 0) keep the ambient image equal to the
+/// colour and the flat image equal to C·(Ia + Il·max(0, N·L)) of the default light.
 struct Material {
   glm::vec3 color{0.8f, 0.8f, 0.8f};
   float opacity = 1.0f;
+  float ka = 1.0f;          ///< ambient reflection coefficient
+  float kd = 1.0f;          ///< diffuse reflection coefficient
+  float ks = 0.0f;          ///< specular reflection coefficient (white highlight)
+  float shininess = 32.0f;  ///< Phong exponent n of (R·V)^n
 };
+
+/// A light source. Directional lights shine along `direction` (the way the
+/// light travels, from the light into the scene); point lights sit at
+/// `position` and are not attenuated with distance. Camera-space lights move
+/// with the camera (view space: x right, y up, -z forward).
+struct Light {
+  enum class Kind { kDirectional, kPoint };
+  enum class Space { kWorld, kCamera };
+  Kind kind = Kind::kDirectional;
+  Space space = Space::kWorld;
+  glm::dvec3 direction{0.0, -1.0, 0.0};
+  glm::dvec3 position{0.0, 0.0, 0.0};
+  glm::dvec3 color{1.0, 1.0, 1.0};  ///< linear RGB, each >= 0
+  double intensity = 1.0;           ///< >= 0, multiplies color
+};
+
+/// The light of a scene that names none: directional, fixed to the camera,
+/// coming from above its left shoulder (travelling along view-space
+/// (0.4, -0.6, -1)), intensity 0.85 so that with the default ambient 0.15 a
+/// face turned fully towards it shows exactly its colour.
+inline Light DefaultLight() {
+  Light light;
+  light.space = Light::Space::kCamera;
+  light.direction = {0.4, -0.6, -1.0};
+  light.intensity = 0.85;
+  return light;
+}
 
 /// One entry of the scene's "meshes" array: a mesh placed by a model matrix.
 /// Its index in Scene::instances is the mesh id written to the
@@ -58,6 +93,9 @@ struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Instance> instances;
   std::filesystem::path source;     ///< the scene file, for messages
+  std::vector<Light> lights{DefaultLight()};  ///< "lights"; [] leaves only ambient
+  glm::dvec3 ambient{0.15, 0.15, 0.15};       ///< Ia of the lit models ("ambient")
+  std::string shading;              ///< "shading" of the file; empty when not given
 };
 
 // --- camera ------------------------------------------------------------------

@@ -22,12 +22,16 @@ namespace {
 using Json = nlohmann::json;
 using Keys = std::vector<std::string>;
 
-const Keys kTopKeys = {"camera", "image", "meshes"};
+const Keys kTopKeys = {"camera", "image", "meshes", "lights", "ambient", "shading"};
 const Keys kCameraKeys = {"eye", "target", "up", "fov_y_deg", "near", "far"};
 const Keys kImageKeys = {"width", "height"};
 const Keys kMeshKeys = {"file", "generate", "matrix", "material"};
 const Keys kGenerateKeys = {"kind", "triangles", "seed"};
-const Keys kMaterialKeys = {"color", "opacity"};
+const Keys kMaterialKeys = {"color", "opacity", "ka", "kd", "ks", "shininess"};
+const Keys kLightKeys = {"type", "space", "direction", "position", "color", "intensity"};
+// The names shade::ParseShading accepts; shade/ sits above scene/, so the list
+// is repeated here and a shade test checks that the two agree.
+const Keys kShadingNames = {"none", "ambient", "flat", "gouraud", "phong"};
 
 std::string Join(const Keys& keys) {
   std::string out;
@@ -116,17 +120,83 @@ class SceneParser {
   Material ParseMaterial(const Json& j, const std::string& path) const {
     CheckObject(j, path, kMaterialKeys);
     Material material;
-    if (j.contains("color")) {
-      const glm::dvec3 c = Vec3(j["color"], path + ".color");
-      if (c.x < 0 || c.y < 0 || c.z < 0) Error(path + ".color must not be negative");
-      material.color = glm::vec3(c);
-    }
+    if (j.contains("color")) material.color = glm::vec3(Color(j["color"], path + ".color"));
     if (j.contains("opacity")) {
       const double a = Number(j["opacity"], path + ".opacity");
       if (a < 0.0 || a > 1.0) Error(path + ".opacity must be in [0, 1]");
       material.opacity = static_cast<float>(a);
     }
+    float* coefficients[] = {&material.ka, &material.kd, &material.ks, &material.shininess};
+    const char* names[] = {"ka", "kd", "ks", "shininess"};
+    for (int k = 0; k < 4; ++k) {
+      if (!j.contains(names[k])) continue;
+      const double v = NonNegative(j[names[k]], path + "." + names[k]);
+      // float's range, so the stored coefficient stays finite.
+      if (v > 1e30) Error(path + "." + names[k] + " must be at most 1e30");
+      *coefficients[k] = static_cast<float>(v);
+    }
     return material;
+  }
+
+  /// A number >= 0 (reflection coefficients, exponents, intensities).
+  double NonNegative(const Json& j, const std::string& path) const {
+    const double v = Number(j, path);
+    if (v < 0.0) Error(path + " must not be negative");
+    return v;
+  }
+
+  glm::dvec3 Color(const Json& j, const std::string& path) const {
+    const glm::dvec3 c = Vec3(j, path);
+    if (c.x < 0 || c.y < 0 || c.z < 0) Error(path + " must not be negative");
+    return c;
+  }
+
+  std::string Choice(const Json& j, const std::string& path, const Keys& names) const {
+    if (!j.is_string() || std::find(names.begin(), names.end(), j.get<std::string>()) ==
+                              names.end()) {
+      Error(path + " must be one of " + Join(names) +
+            (j.is_string() ? " (got '" + j.get<std::string>() + "')" : ""));
+    }
+    return j.get<std::string>();
+  }
+
+  Light ParseLight(const Json& j, const std::string& path) const {
+    CheckObject(j, path, kLightKeys);
+    Light light;
+    if (!j.contains("type")) Error(path + " needs a 'type' (directional, point)");
+    const bool point = Choice(j["type"], path + ".type", {"directional", "point"}) == "point";
+    light.kind = point ? Light::Kind::kPoint : Light::Kind::kDirectional;
+    if (j.contains("space")) {
+      const bool camera = Choice(j["space"], path + ".space", {"world", "camera"}) == "camera";
+      light.space = camera ? Light::Space::kCamera : Light::Space::kWorld;
+    }
+    const char* needed = point ? "position" : "direction";
+    const char* other = point ? "direction" : "position";
+    if (!j.contains(needed)) Error(path + " needs a '" + needed + "'");
+    if (j.contains(other)) Error(path + ": a " + std::string(point ? "point" : "directional") +
+                                 " light has no '" + other + "'");
+    if (point) {
+      light.position = Vec3(j["position"], path + ".position");
+    } else {
+      light.direction = Vec3(j["direction"], path + ".direction");
+      if (light.direction == glm::dvec3(0.0)) Error(path + ".direction must not be zero");
+    }
+    if (j.contains("color")) light.color = Color(j["color"], path + ".color");
+    if (j.contains("intensity")) light.intensity = NonNegative(j["intensity"], path + ".intensity");
+    return light;
+  }
+
+  void ParseLighting(const Json& root, Scene& scene) const {
+    if (root.contains("lights")) {
+      if (!root["lights"].is_array()) Error("lights must be an array");
+      scene.lights.clear();
+      for (std::size_t i = 0; i < root["lights"].size(); ++i) {
+        scene.lights.push_back(
+            ParseLight(root["lights"][i], "lights[" + std::to_string(i) + "]"));
+      }
+    }
+    if (root.contains("ambient")) scene.ambient = Color(root["ambient"], "ambient");
+    if (root.contains("shading")) scene.shading = Choice(root["shading"], "shading", kShadingNames);
   }
 
   GenerateSpec ParseGenerate(const Json& j, const std::string& path) const {
@@ -213,6 +283,7 @@ class SceneParser {
       if (image.contains("height")) scene.height = ImageSize(image["height"], "image.height");
     }
     ValidateCamera(scene.camera, scene.width, scene.height, where_);
+    ParseLighting(root, scene);
     if (!root.contains("meshes")) Error("missing required key 'meshes'");
     ParseMeshes(root["meshes"], scene);
     stats_.Add("load.meshes", static_cast<std::int64_t>(scene.meshes.size()));

@@ -109,15 +109,17 @@ TEST(SceneFile, MalformedJsonNamesFileLineAndColumn) {
 TEST(SceneFile, UnknownKeysAreErrorsAtEveryLevel) {
   TempDir dir;
   const std::string cube = R"({"generate": {"kind": "cube"}})";
-  EXPECT_ERROR(LoadText(dir, R"({"shading": "flat", "meshes": [)" + cube + "]}"), "scene.json",
-               "unknown key 'shading' at the top level (expected camera, image, meshes)");
+  EXPECT_ERROR(LoadText(dir, R"({"shade": "flat", "meshes": [)" + cube + "]}"), "scene.json",
+               "unknown key 'shade' at the top level (expected camera, image, meshes, lights, "
+               "ambient, shading)");
   EXPECT_ERROR(LoadText(dir, R"({"camera": {"fov": 40}, "meshes": [)" + cube + "]}"),
                "unknown key 'fov' in camera", "fov_y_deg");
   EXPECT_ERROR(LoadText(dir, R"({"image": {"w": 4}, "meshes": [)" + cube + "]}"),
                "unknown key 'w' in image");
   EXPECT_ERROR(LoadText(dir, R"({"meshes": [)" + cube + R"(, {"generate": {"kind": "cube"},
       "material": {"colour": [1, 1, 1]}}]})"),
-               "scene.json: unknown key 'colour' in meshes[1].material (expected color, opacity)");
+               "scene.json: unknown key 'colour' in meshes[1].material (expected color, opacity, ka, "
+               "kd, ks, shininess)");
   EXPECT_ERROR(LoadText(dir, R"({"meshes": [{"generate": {"kind": "cube", "size": 2}}]})"),
                "unknown key 'size' in meshes[0].generate");
   EXPECT_ERROR(LoadText(dir, R"({"meshes": [{"generate": {"kind": "cube"}, "name": "a"}]})"),

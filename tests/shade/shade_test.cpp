@@ -60,10 +60,12 @@ void CoverPixel(VisibilityBuffer& b, int x, int y, std::uint32_t mesh, std::uint
 const std::vector<glm::dvec3> kXyTriangle = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
 
 TEST(Shade, ShadingNamesRoundTrip) {
-  for (Shading s : {Shading::kNone, Shading::kAmbient, Shading::kFlat}) {
+  for (Shading s : {Shading::kNone, Shading::kAmbient, Shading::kFlat, Shading::kGouraud,
+                    Shading::kPhong}) {
     EXPECT_EQ(ParseShading(ToString(s)), s);
   }
-  EXPECT_FALSE(ParseShading("phong").has_value());
+  EXPECT_FALSE(ParseShading("toon").has_value());
+  EXPECT_FALSE(ParseShading("Phong").has_value());
   EXPECT_FALSE(ParseShading("").has_value());
 }
 

@@ -1,6 +1,6 @@
 // The per-sample shading models: false colour by Fibonacci hashing of the
-// mesh id, the camera-relative light and Bouknight's flat (per-face Lambert)
-// intensity, all in double so every platform computes the same colours.
+// mesh id, lights brought to world space, and the local illumination model,
+// all in double so every platform computes the same colours.
 #include "shade/detail/lighting.h"
 
 #include <cmath>
@@ -8,6 +8,32 @@
 #include "core/core.h"
 
 namespace tessera::shade::detail {
+namespace {
+
+/// The camera frame of a right-handed look-at: right, up, forward.
+struct CameraFrame {
+  glm::dvec3 right, up, forward;
+};
+
+CameraFrame Frame(const scene::Camera& camera) {
+  const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
+  const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
+  const glm::dvec3 up = glm::cross(right, forward);
+  for (const glm::dvec3& v : {forward, right, up}) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+      Fail("shade", "a camera-space light needs a camera with an orientation (eye equals "
+                    "target, or up is parallel to the view direction)");
+    }
+  }
+  return {right, up, forward};
+}
+
+/// A view-space vector v in world space: v.x·right + v.y·up − v.z·forward.
+glm::dvec3 ToWorld(const CameraFrame& f, const glm::dvec3& v) {
+  return v.x * f.right + v.y * f.up - v.z * f.forward;
+}
+
+}  // namespace
 
 glm::dvec3 FalseColor(std::uint32_t mesh_id) {
   // Fibonacci hashing (Knuth, TAOCP vol. 3, §6.4): hue = frac(id / φ). Any two
@@ -30,32 +56,53 @@ glm::dvec3 FalseColor(std::uint32_t mesh_id) {
   }
 }
 
-glm::dvec3 CameraLightDirection(const scene::Camera& camera) {
-  // The camera frame of a right-handed look-at: view x = right, y = up,
-  // z = -forward. A view-space direction v is v.x·right + v.y·up − v.z·forward.
-  const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
-  const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
-  const glm::dvec3 up = glm::cross(right, forward);
-  const glm::dvec3 view_light = glm::normalize(glm::dvec3(-0.4, 0.6, 1.0));
-  const glm::dvec3 light =
-      glm::normalize(view_light.x * right + view_light.y * up - view_light.z * forward);
-  if (!std::isfinite(light.x) || !std::isfinite(light.y) || !std::isfinite(light.z)) {
-    Fail("shade", "the camera has no orientation (eye equals target, or up is parallel to "
-                  "the view direction)");
+LightRig MakeLightRig(const scene::Scene& scene) {
+  LightRig rig;
+  rig.eye = scene.camera.eye;
+  rig.ambient = scene.ambient;
+  for (const scene::Light& light : scene.lights) {
+    const bool camera = light.space == scene::Light::Space::kCamera;
+    WorldLight w;
+    w.point = light.kind == scene::Light::Kind::kPoint;
+    w.radiance = light.color * light.intensity;
+    if (w.point) {
+      w.vector = camera ? scene.camera.eye + ToWorld(Frame(scene.camera), light.position)
+                        : light.position;
+    } else {
+      // Towards the light: the opposite of the way it travels.
+      const glm::dvec3 towards = glm::normalize(-light.direction);
+      w.vector = glm::normalize(camera ? ToWorld(Frame(scene.camera), towards) : towards);
+    }
+    rig.lights.push_back(w);
   }
-  return light;
+  return rig;
 }
 
-double FlatIntensity(const WorldTriangle& triangle, const glm::dvec3& eye,
-                     const glm::dvec3& light) {
-  const glm::dvec3 normal = glm::cross(triangle.p1 - triangle.p0, triangle.p2 - triangle.p0);
-  const double length = glm::length(normal);
-  if (!(length > 0.0) || !std::isfinite(length)) return kFlatAmbient;
-  glm::dvec3 n = normal / length;
-  // Two-sided lighting: the side facing the eye is the one lit. The plane
-  // test uses a corner, so it agrees with backface culling for the face.
-  if (glm::dot(n, eye - triangle.p0) < 0.0) n = -n;
-  return kFlatAmbient + kFlatDiffuse * std::fmax(0.0, glm::dot(n, light));
+Reflectance ToReflectance(const scene::Material& material) {
+  return {glm::dvec3(material.color), material.ka, material.kd, material.ks,
+          material.shininess};
+}
+
+glm::dvec3 Unit(const glm::dvec3& v) {
+  const double length = glm::length(v);
+  if (!(length > 0.0) || !std::isfinite(length)) return glm::dvec3(0.0);
+  return v / length;
+}
+
+glm::dvec3 Illuminate(const LightRig& rig, const Reflectance& m, const glm::dvec3& p,
+                      const glm::dvec3& n) {
+  glm::dvec3 diffuse(0.0), specular(0.0);
+  const glm::dvec3 v = Unit(rig.eye - p);
+  for (const WorldLight& light : rig.lights) {
+    const glm::dvec3 l = light.point ? Unit(light.vector - p) : light.vector;
+    const double n_dot_l = glm::dot(n, l);
+    if (!(n_dot_l > 0.0)) continue;  // the light is behind the surface (or n is 0)
+    diffuse += light.radiance * n_dot_l;
+    if (m.ks == 0.0) continue;
+    const glm::dvec3 r = 2.0 * n_dot_l * n - l;
+    specular += light.radiance * std::pow(std::fmax(0.0, glm::dot(r, v)), m.shininess);
+  }
+  return m.color * (m.ka * rig.ambient + m.kd * diffuse) + m.ks * specular;
 }
 
 }  // namespace tessera::shade::detail

@@ -1,9 +1,11 @@
-// The shading models of shade/, one sample's colour each: false colour per
-// mesh id, ambient (I = ka·Ia) and flat (Bouknight 1970: one Lambert term per
-// face under a light at infinity). Internal to shade/.
+// The shading models of shade/, one colour each: false colour per mesh id and
+// the local illumination model of the lecture (ambient I = ka·Ia, plus
+// Lambert diffuse and Phong's specular term per light), evaluated in double
+// by flat, Gouraud and Phong shading alike. Internal to shade/.
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -11,35 +13,48 @@
 
 namespace tessera::shade::detail {
 
-/// Flat shading's ambient term and the diffuse weight that fills the rest, so
-/// that a face turned fully to the light gets exactly its material colour.
-inline constexpr double kFlatAmbient = 0.15;
-inline constexpr double kFlatDiffuse = 1.0 - kFlatAmbient;
-
-/// ka and Ia of the ambient model: 1 each for now, so I = material colour.
-/// Materials will carry their own ka (and kd, ks) later.
-inline constexpr double kAmbientKa = 1.0;
+/// Ia of the ambient model: the only light is ambient, of unit strength, so
+/// I = ka·C (the lecture's I = ka·Ia).
 inline constexpr double kAmbientIa = 1.0;
 
 /// A distinct, stable colour per mesh id (linear RGB).
 glm::dvec3 FalseColor(std::uint32_t mesh_id);
 
-/// The world-space unit direction towards the flat model's light: fixed
-/// relative to the camera, above its left shoulder (view-space (-0.4, 0.6, 1)
-/// normalised; view space looks down -z, so +z points back at the eye).
-/// Throws Error when the camera has no orientation.
-glm::dvec3 CameraLightDirection(const scene::Camera& camera);
-
-/// A triangle's three corners in world space.
-struct WorldTriangle {
-  glm::dvec3 p0, p1, p2;
+/// A light in world space. `vector` is the unit direction towards the light
+/// (directional) or the light's position (point); radiance = color·intensity.
+struct WorldLight {
+  bool point = false;
+  glm::dvec3 vector{0.0};
+  glm::dvec3 radiance{0.0};
 };
 
-/// The flat model's intensity of one face: kFlatAmbient + kFlatDiffuse ·
-/// max(0, N·L), with N the unit face normal turned towards the eye (two-sided,
-/// so open meshes are lit from whichever side is seen). A degenerate face has
-/// no normal and gets the ambient term only.
-double FlatIntensity(const WorldTriangle& triangle, const glm::dvec3& eye,
-                     const glm::dvec3& light);
+/// Everything the local model needs besides the surface: eye, Ia and lights.
+struct LightRig {
+  glm::dvec3 eye{0.0};
+  glm::dvec3 ambient{0.0};
+  std::vector<WorldLight> lights;
+};
+
+/// The scene's lights in world space; camera-space lights go through the
+/// camera frame (view x = right, y = up, z = -forward). Throws Error when a
+/// camera-space light needs a camera without orientation.
+LightRig MakeLightRig(const scene::Scene& scene);
+
+/// A material's coefficients in double.
+struct Reflectance {
+  glm::dvec3 color{0.0};
+  double ka = 0.0, kd = 0.0, ks = 0.0, shininess = 0.0;
+};
+Reflectance ToReflectance(const scene::Material& material);
+
+/// v / |v|, or (0,0,0) when v has no finite non-zero length.
+glm::dvec3 Unit(const glm::dvec3& v);
+
+/// The local model at world point p with unit normal n (or 0 for none):
+///   I = C·(ka·Ia + kd·Σ Il·max(0, N·L)) + ks·Σ_{N·L>0} Il·max(0, R·V)^n,
+/// R = 2(N·L)N − L the mirror direction of L, V the unit direction to the eye
+/// (Phong 1975; the lecture's Phong shading). Point lights are unattenuated.
+glm::dvec3 Illuminate(const LightRig& rig, const Reflectance& m, const glm::dvec3& p,
+                      const glm::dvec3& n);
 
 }  // namespace tessera::shade::detail
