@@ -5,7 +5,9 @@
 // runs depth-only and with flat shading, at 1 and 2 threads.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -131,6 +133,7 @@ void BM_Embree_BvhBuild(benchmark::State& state) {
     benchmark::DoNotOptimize(&tracer);
   }
   state.SetLabel(WorkloadName(state) + " embree robust");
+  state.counters["triangles"] = static_cast<double>(s.meshes[0].num_triangles());
   state.SetItemsProcessed(state.iterations() *
                           static_cast<std::int64_t>(s.meshes[0].num_triangles()));
 }
@@ -155,6 +158,21 @@ void BM_Embree_PrimaryRays(benchmark::State& state) {
 }
 
 #if TESSERA_HAVE_LLVMPIPE
+// Threads of this process (Linux /proc), so the table shows that
+// LP_NUM_THREADS took effect: llvmpipe adds that many rasterizer threads.
+double ProcessThreads() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "Threads:") {
+      double n = 0;
+      status >> n;
+      return n;
+    }
+  }
+  return 0;
+}
+
 // One llvmpipe context at a time (its thread count is fixed at creation);
 // the arguments put threads outermost so that it is rebuilt only twice.
 bench::LlvmpipeContext& Llvmpipe(int threads, const std::string& workload) {
@@ -182,6 +200,7 @@ void BM_Llvmpipe_Frame(benchmark::State& state) {
   for (auto _ : state) gl.DrawFrame(shading);
   const std::int64_t covered = gl.CountCoveredPixels();
   Finish(state, s, gl.renderer(), covered);
+  state.counters["process_threads"] = ProcessThreads();
   // The peer must really draw the same picture: llvmpipe's fill rule and
   // tessera's agree on all but edge pixels, far below 2% of the silhouette.
   const double ratio = static_cast<double>(covered) / static_cast<double>(reference);
@@ -194,8 +213,13 @@ void BM_Llvmpipe_Frame(benchmark::State& state) {
 
 using Family = benchmark::internal::Benchmark;
 
+// The machine may be shared, so besides the mean and median of repetitions
+// the fastest one is kept: contention only ever adds time.
+double Fastest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
 void Cases(Family* b, bool threaded, bool shaded) {
   b->ArgNames(kArgNames)->Unit(benchmark::kMillisecond)->UseRealTime();
+  b->ComputeStatistics("min", Fastest);
   for (int threads = 1; threads <= (threaded ? 2 : 1); ++threads) {
     for (int mesh = 0; mesh < kNumWorkloads; ++mesh) {
       for (int shade = 0; shade <= (shaded ? 1 : 0); ++shade) b->Args({mesh, threads, shade});
