@@ -118,7 +118,7 @@ TEST(Shade, GouraudInterpolationIsPerspectiveCorrectOnAGrazingPlane) {
     }
   }
   EXPECT_GT(covered, 1000);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-5);
   EXPECT_GT(worst_affine, 0.05) << "the scene does not tell perspective from affine";
 }
 
@@ -142,7 +142,7 @@ TEST(Shade, PhongWithAPointLightMatchesTheExactHitPoint) {
     }
   }
   EXPECT_GT(covered, 1000);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-5);
 }
 
 TEST(Shade, PhongHighlightOnASphereIsAtTheMirrorPoint) {
