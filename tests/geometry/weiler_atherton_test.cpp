@@ -1,0 +1,176 @@
+// Weiler-Atherton set operations: areas agree with Clipper on random concave
+// polygons with holes (general position and a small lattice full of collinear and
+// shared vertices), inclusion-exclusion, the named degenerate cases, validation.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/core.h"
+#include "geometry/clip2d.h"
+#include "geometry/polygon_oracle.h"
+
+namespace tessera::geometry {
+namespace {
+
+using testing::IRing;
+constexpr SetOperation kOps[4] = {SetOperation::kIntersection, SetOperation::kUnion,
+                                  SetOperation::kDifference, SetOperation::kXor};
+
+double EvenOddArea(const Polygon& p) {
+  // Nested rings alternate orientation in the even-odd reading; the generators below
+  // give outer rings and holes around one centre, so |outer| - |holes| is the area.
+  double area = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double a = std::abs(SignedArea(testing::ToReal(p[i])));
+    area += i == 0 ? a : -a;
+  }
+  return area;
+}
+
+// A star-shaped polygon, with a star-shaped hole around the same centre one time in
+// two. The hole's vertices stay a lattice unit inside the outer ring's nearest edge, so
+// (the disk being convex) the rings cannot cross.
+Polygon RandomPolygon(std::mt19937_64& rng, glm::dvec2 centre, double r, int max_count) {
+  const IRing outer = testing::StarPolygon(rng, centre, 0.6 * r, r, 3 + int(rng() % max_count));
+  if (outer.empty()) return {};
+  if (rng() % 2) return {outer};
+  double nearest = r;
+  for (std::size_t i = 0; i < outer.size(); ++i) {
+    const glm::dvec2 p(outer[i]), q(outer[(i + 1) % outer.size()]);
+    const double t = std::clamp(glm::dot(centre - p, q - p) / glm::dot(q - p, q - p), 0.0, 1.0);
+    nearest = std::min(nearest, glm::length(p + t * (q - p) - centre));
+  }
+  const double r_max = nearest - 1.5;
+  if (r_max < 1.0) return {outer};
+  const IRing hole = testing::StarPolygon(rng, centre, 0.3 * r_max, r_max, 3 + int(rng() % 8));
+  if (hole.empty()) return {outer};
+  return {outer, hole};
+}
+
+void CheckAgainstClipper(const Polygon& a, const Polygon& b, std::int64_t factor,
+                         bool general_position, const char* label, int n) {
+  const double scale = std::max(EvenOddArea(a), EvenOddArea(b));
+  double areas[4];
+  for (int k = 0; k < 4; ++k) {
+    const std::vector<Ring> rings = ClipWeilerAtherton(a, b, kOps[k]);
+    const testing::ClipperResult want = testing::ClipperOperation(a, b, kOps[k], factor);
+    areas[k] = TotalArea(rings);
+    EXPECT_TRUE(testing::AreasAgree(areas[k], want.area, scale)) << label << " " << n << " op " << k;
+    if (general_position && kOps[k] != SetOperation::kXor) {  // xor pieces touch at crossings
+      int outer = 0;
+      for (const Ring& r : rings) outer += SignedArea(r) > 0.0;
+      EXPECT_EQ(outer, want.outer_rings) << label << " " << n << " op " << k;
+    }
+  }
+  // Inclusion-exclusion, independent of Clipper.
+  const double area_a = EvenOddArea(a), area_b = EvenOddArea(b);
+  EXPECT_NEAR(areas[1] + areas[0], area_a + area_b, 1e-9 * scale) << label << " " << n;
+  EXPECT_NEAR(areas[2], area_a - areas[0], 1e-9 * scale) << label << " " << n;
+  EXPECT_NEAR(areas[3], areas[1] - areas[0], 1e-9 * scale) << label << " " << n;
+}
+
+TEST(Geometry, WeilerAthertonMatchesClipperInGeneralPosition) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double r = 1e7;
+  int checked = 0;
+  for (int n = 0; n < 600; ++n) {
+    const Polygon a = RandomPolygon(rng, {u(rng) * r + 0.37, u(rng) * r + 0.11}, r, 24);
+    const Polygon b = RandomPolygon(rng, {u(rng) * r + 0.73, u(rng) * r + 0.59}, r, 24);
+    if (a.empty() || b.empty()) continue;
+    ++checked;
+    CheckAgainstClipper(a, b, std::int64_t{1} << 20, true, "general", n);
+  }
+  EXPECT_GT(checked, 450);
+}
+
+// The fuzz that breaks fragile implementations: both polygons on a 17 x 17 lattice,
+// so vertices land on edges, edges overlap collinearly and vertices are shared.
+TEST(Geometry, WeilerAthertonMatchesClipperOnSmallLattice) {
+  std::mt19937_64 rng(32);
+  std::uniform_int_distribution<int> g(-3, 3);
+  int checked = 0;
+  for (int n = 0; n < 2500; ++n) {
+    const Polygon a = RandomPolygon(rng, {0.5 * g(rng) + 0.13, 0.5 * g(rng) + 0.29}, 8, 14);
+    const Polygon b = n % 5 == 0 ? a
+                                 : RandomPolygon(rng, {0.5 * g(rng) + 0.21, 0.5 * g(rng) + 0.07},
+                                                 8, 14);
+    if (a.empty() || b.empty()) continue;
+    ++checked;
+    CheckAgainstClipper(a, b, std::int64_t{1} << 40, false, "lattice", n);
+  }
+  EXPECT_GT(checked, 1800);
+}
+
+Polygon Rect(std::int64_t x0, std::int64_t y0, std::int64_t x1, std::int64_t y1) {
+  return {{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}};
+}
+
+struct Expect { double intersection, union_, difference; std::size_t union_rings; };
+
+void CheckCase(const Polygon& a, const Polygon& b, Expect e, const char* name) {
+  EXPECT_DOUBLE_EQ(TotalArea(ClipWeilerAtherton(a, b, SetOperation::kIntersection)),
+                   e.intersection) << name;
+  const std::vector<Ring> u = ClipWeilerAtherton(a, b, SetOperation::kUnion);
+  EXPECT_DOUBLE_EQ(TotalArea(u), e.union_) << name;
+  EXPECT_EQ(u.size(), e.union_rings) << name;
+  EXPECT_DOUBLE_EQ(TotalArea(ClipWeilerAtherton(a, b, SetOperation::kDifference)),
+                   e.difference) << name;
+}
+
+// Areas by hand for the degenerate configurations the issue lists.
+TEST(Geometry, WeilerAthertonDegenerateCases) {
+  CheckCase(Rect(0, 0, 2, 2), Rect(0, 0, 2, 2), {4, 4, 0, 1}, "identical");
+  CheckCase(Rect(0, 0, 2, 2), Rect(2, 0, 4, 2), {0, 8, 4, 1}, "shared edge");
+  CheckCase(Rect(0, 0, 2, 2), Rect(2, 1, 4, 3), {0, 8, 4, 1}, "partly shared edge");
+  CheckCase(Rect(0, 0, 2, 2), Rect(2, 2, 4, 4), {0, 8, 4, 2}, "shared corner");
+  CheckCase(Rect(0, 0, 2, 2), Rect(5, 5, 6, 6), {0, 5, 4, 2}, "disjoint");
+  CheckCase(Rect(0, 0, 4, 4), Rect(1, 1, 2, 2), {1, 16, 15, 1}, "one inside the other");
+  CheckCase(Rect(1, 1, 2, 2), Rect(0, 0, 4, 4), {1, 16, 0, 1}, "inside, reversed");
+  CheckCase(Rect(0, 0, 4, 4), Rect(0, 1, 2, 2), {2, 16, 14, 1}, "inside touching an edge");
+  const Polygon triangle = {{{0, 0}, {4, 0}, {2, 2}}};  // apex on the square's edge
+  CheckCase(triangle, Rect(0, 2, 4, 4), {0, 12, 4, 2}, "vertex on edge");
+  // A square with a square hole: the hole is given clockwise or counter-clockwise.
+  const Polygon holed = {Rect(0, 0, 4, 4)[0], Rect(1, 1, 3, 3)[0]};
+  CheckCase(holed, Rect(1, 1, 3, 3), {0, 16, 12, 1}, "hole filled exactly");
+  CheckCase(holed, Rect(0, 0, 2, 4), {6, 14, 6, 2}, "half over a hole");
+  // Difference leaving a hole: outer ring counter-clockwise, hole clockwise.
+  const std::vector<Ring> d =
+      ClipWeilerAtherton(Rect(0, 0, 4, 4), Rect(1, 1, 3, 3), SetOperation::kDifference);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_DOUBLE_EQ(std::max(SignedArea(d[0]), SignedArea(d[1])), 16.0);
+  EXPECT_DOUBLE_EQ(std::min(SignedArea(d[0]), SignedArea(d[1])), -4.0);
+  // Doubled edges cancel under even-odd; empty inputs give empty results.
+  EXPECT_TRUE(ClipWeilerAtherton({}, Rect(0, 0, 1, 1), SetOperation::kIntersection).empty());
+  EXPECT_DOUBLE_EQ(TotalArea(ClipWeilerAtherton({}, Rect(0, 0, 1, 1), SetOperation::kUnion)), 1);
+}
+
+TEST(Geometry, WeilerAthertonIsDeterministic) {
+  std::mt19937_64 rng(33);
+  Polygon a, b;
+  while (a.empty()) a = RandomPolygon(rng, {0.13, 0.29}, 9, 14);
+  while (b.empty()) b = RandomPolygon(rng, {1.21, -0.93}, 9, 14);
+  for (SetOperation op : kOps) {
+    EXPECT_EQ(ClipWeilerAtherton(a, b, op), ClipWeilerAtherton(a, b, op));
+  }
+}
+
+TEST(Geometry, WeilerAthertonRejectsBadInput) {
+  const Polygon bowtie = {{{0, 0}, {2, 2}, {2, 0}, {0, 2}}};
+  EXPECT_THROW(ClipWeilerAtherton(bowtie, Rect(0, 0, 1, 1), SetOperation::kUnion), Error);
+  const Polygon crossing_rings = {Rect(0, 0, 2, 2)[0], Rect(1, 1, 3, 3)[0]};
+  EXPECT_THROW(ClipWeilerAtherton(Rect(0, 0, 1, 1), crossing_rings, SetOperation::kUnion),
+               Error);
+  const Polygon huge = Rect(0, 0, kMaxPolygonCoordinate + 1, 1);
+  EXPECT_THROW(ClipWeilerAtherton(huge, Rect(0, 0, 1, 1), SetOperation::kUnion), Error);
+  try {
+    ClipWeilerAtherton(bowtie, Rect(0, 0, 1, 1), SetOperation::kUnion, "shapes.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shapes.json A: ring 0 edge"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace tessera::geometry
