@@ -76,6 +76,14 @@ RenderOptions Options(const benchmark::State& state, Engine engine) {
   return options;
 }
 
+// Flat shading runs with the frame's thread count, like the rasterizer.
+shade::ShadeOptions FlatShading(const benchmark::State& state) {
+  shade::ShadeOptions options;
+  options.shading = shade::Shading::kFlat;
+  options.threads = static_cast<int>(state.range(1));
+  return options;
+}
+
 std::string Info(const Stats& stats, const std::string& key, const std::string& fallback) {
   const auto it = stats.info.find(key);
   return it == stats.info.end() ? fallback : it->second;
@@ -99,12 +107,13 @@ void RunTessera(benchmark::State& state, Engine engine) {
   ReferenceCoverage(WorkloadName(state));  // outside the timed loop
   const api::Renderer renderer{Options(state, engine)};
   const bool flat = state.range(2) != 0;
+  const shade::ShadeOptions shade_options = FlatShading(state);
   api::Frame frame;
   for (auto _ : state) {
     frame = renderer.Render(s);
     benchmark::DoNotOptimize(frame.visibility.depth.data());
     if (flat) {
-      const Image image = shade::Shade(frame.visibility, s, shade::Shading::kFlat);
+      const Image image = shade::Shade(frame.visibility, s, shade_options);
       benchmark::DoNotOptimize(image.pixels.data());
     }
   }
@@ -145,12 +154,13 @@ void BM_Embree_PrimaryRays(benchmark::State& state) {
   Stats stats;
   truth::Tracer tracer(s, Options(state, Engine::kReference), stats);
   const bool flat = state.range(2) != 0;
+  const shade::ShadeOptions shade_options = FlatShading(state);
   VisibilityBuffer vb;
   for (auto _ : state) {
     tracer.Trace(SamplePattern::Center(), false, vb, stats);
     benchmark::DoNotOptimize(vb.depth.data());
     if (flat) {
-      const Image image = shade::Shade(vb, s, shade::Shading::kFlat);
+      const Image image = shade::Shade(vb, s, shade_options);
       benchmark::DoNotOptimize(image.pixels.data());
     }
   }
