@@ -16,6 +16,7 @@
 #include "raster/detail/bin.h"
 #include "raster/detail/frame.h"
 #include "raster/detail/setup.h"
+#include "raster/detail/simd.h"
 #include "raster/detail/tiled.h"
 #include "raster/detail/vertex.h"
 #include "raster/raster.h"
@@ -53,6 +54,7 @@ struct Frame {
   SetupContext context;
   SampleContext sample_context;
   TileGrid grid;
+  TileKernel kernel;
   std::vector<std::string> where;             // per instance, for messages
   std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
   std::vector<ClipSpaceVertices> vertices;    // per instance
@@ -160,7 +162,7 @@ void TilePass(const Frame& f, std::size_t first, std::size_t count,
     input.y1 = std::min(input.y0 + g.tile_px, g.height) - 1;
     input.triangles = list.data();
     input.num_triangles = list.size();
-    RasterizeTileScalar(input, tile_counts[tile]);
+    f.kernel.run(input, tile_counts[tile]);
   });
 }
 
@@ -208,6 +210,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   f.sample_context = SampleContext{f.context.width, f.context.subpixel_bits, options.depth,
                                    &f.context.sample_x, &f.context.sample_y};
   f.grid = MakeTileGrid(scene.width, scene.height, options.tile_px);
+  f.kernel = ChooseTileKernel(options.isa, SceneWhere(scene));
   AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
     out.Reset(scene.width, scene.height, pattern, options.depth);
   });
@@ -219,7 +222,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   arena.execute([&] { RunFrame(f, out, stats); });
   stats.counts["threads"] = threads;
   stats.info["engine"] = "tiled";
-  stats.info["isa"] = "scalar";
+  stats.info["isa"] = f.kernel.name;
 }
 
 }  // namespace tessera::raster

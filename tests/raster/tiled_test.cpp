@@ -89,6 +89,15 @@ Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
   return tiled_stats;
 }
 
+std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
   // 9000 triangles in 3 instances: several chunks per instance.
   const scene::Scene s = RandomSoup(21, 9000, 0.6, 150, 90, 3);
@@ -164,6 +173,44 @@ TEST(RasterTiled, MatchesReferenceOnCanonicalScenesAtSmallSize) {
   }
 }
 
+TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
+  // Every target this CPU runs, each forced by name; four samples per pixel
+  // and both a float and an integer depth format.
+  const scene::Scene s = RandomSoup(27, 1500, 1.0, 100, 60, 2);
+  int ran = 0;
+  for (const char* isa : {"scalar", "sse4", "avx2", "avx512", "auto"}) {
+    for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU16}) {
+      RenderOptions options;
+      options.isa = isa;
+      options.depth = depth;
+      options.threads = 2;
+      VisibilityBuffer probe;
+      Stats probe_stats;
+      try {
+        RasterizeTiled(testing::MakeScene(8, 8, s.camera), options, SamplePattern::Center(),
+                       probe, probe_stats);
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("not supported"), std::string::npos) << e.what();
+        continue;  // this CPU lacks the target
+      }
+      SCOPED_TRACE(std::string(isa) + " " + std::string(ToString(depth)));
+      for (const SamplePattern& pattern : {SamplePattern::Center(), testing::FourSamples()}) {
+        const Stats stats = ExpectTiledMatches(s, options, pattern);
+        EXPECT_EQ(stats.info.at("isa"), probe_stats.info.at("isa"));
+      }
+      ++ran;
+    }
+  }
+  EXPECT_GE(ran, 3 * 2);  // at least scalar (EMU128) and auto
+  RenderOptions bad;
+  bad.isa = "mmx";
+  VisibilityBuffer vis;
+  Stats stats;
+  EXPECT_NE(ErrorOf([&] { RasterizeTiled(s, bad, SamplePattern::Center(), vis, stats); })
+                .find("isa 'mmx'"),
+            std::string::npos);
+}
+
 TEST(RasterTiled, ManyPassesKeepSubmissionOrder) {
   // More triangles than one pass holds, all in one small region, so that a
   // tile replays triangles of several passes and depth ties cross passes:
@@ -174,15 +221,6 @@ TEST(RasterTiled, ManyPassesKeepSubmissionOrder) {
   options.threads = 2;
   const Stats stats = ExpectTiledMatches(s, options, SamplePattern::Center());
   EXPECT_GT(stats.counts.at("samples.written"), 0);
-}
-
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(RasterTiled, RejectsBadInputLikeTheReference) {

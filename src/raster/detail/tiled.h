@@ -1,7 +1,7 @@
 // The tile stage of the tiled engine: one tile's bins replayed in submission
-// order against the tile's samples, with a hierarchical descent per 8x8
-// block (trivial reject / trivial accept from the edge functions at the
-// block's corners) and the same per-sample arithmetic as the reference.
+// order against the tile's samples, with a descent per 8x8 block (trivial
+// reject / trivial accept from the edge functions at the block's corners)
+// and the reference's per-sample arithmetic in SIMD lanes (simd.cpp).
 #pragma once
 
 #include <cstdint>
@@ -39,9 +39,6 @@ struct TileCounts {
   std::int64_t blocks_full = 0;      ///< inside all edges: no edge test per sample
   std::int64_t blocks_partial = 0;   ///< edges tested per sample
 };
-
-/// The portable kernel: the descent with scalar per-sample evaluation.
-void RasterizeTileScalar(const TileInput& input, TileCounts& counts);
 
 /// Per-triangle constants of the block descent (exact, int64).
 struct BlockClass {

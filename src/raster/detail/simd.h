@@ -1,0 +1,27 @@
+// Choice of the SIMD tile kernel: the Highway target that runs the tiled
+// engine's tile stage, forced by RenderOptions::isa or the best the CPU has.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "raster/detail/tiled.h"
+
+namespace tessera::raster::detail {
+
+struct TileKernel {
+  void (*run)(const TileInput& input, TileCounts& counts) = nullptr;
+  std::string name;         ///< hwy::TargetName of the target, e.g. "AVX2"
+  std::int64_t target = 0;  ///< Highway target bit
+};
+
+/// Highway targets this CPU and build can run, widest first.
+std::vector<std::int64_t> AvailableTargets();
+
+/// The kernel for isa "auto" (widest available), "scalar" (EMU128), "sse4",
+/// "avx2" or "avx512" (AVX3); throws Error naming `where` for an unknown name
+/// or a target this CPU or build cannot run.
+TileKernel ChooseTileKernel(const std::string& isa, const std::string& where);
+
+}  // namespace tessera::raster::detail
