@@ -53,5 +53,7 @@ int RunTruth(const RenderArgs& args);
 int RunVerify(const VerifyArgs& args);
 int RunGen(const std::string& name, const std::string& output, bool list);
 int RunInfo(const std::string& path, bool drop_nonfinite);
+/// Writes the clipping figures (SVG, one per algorithm family) into output_dir.
+int RunClip(const std::string& output_dir);
 
 }  // namespace tessera::cli

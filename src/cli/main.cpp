@@ -86,6 +86,11 @@ int main(int argc, char** argv) {
       ->required();
   info_cmd->add_flag("--drop-nonfinite", info_drop, "Drop triangles with NaN/Inf vertices");
 
+  std::string clip_output;
+  CLI::App* clip_cmd =
+      app.add_subcommand("clip", "Draw the 2D clipping algorithms as SVG figures");
+  clip_cmd->add_option("-o,--output", clip_output, "Directory for the SVG files")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -99,6 +104,7 @@ int main(int argc, char** argv) {
     if (*verify_cmd) return cli::RunVerify(verify);
     if (*gen_cmd) return cli::RunGen(gen_name, gen_output, gen_list);
     if (*info_cmd) return cli::RunInfo(info_path, info_drop);
+    if (*clip_cmd) return cli::RunClip(clip_output);
   } catch (const tessera::Error& e) {
     std::cerr << "tessera: error: " << e.what() << "\n";
     return cli::kExitBadInput;
