@@ -75,7 +75,8 @@ def frame_tables(rec):
     cases = [(w, s, t) for w in workloads for s in (0, 1) for t in (1, 2)
              if any((f, w, t, s) in rec for f in ("Tiled_Frame", "Embree_PrimaryRays",
                                                    "Llvmpipe_Frame"))]
-    head = "| workload | shading | threads | reference (1 thread) | tiled | Embree rays | llvmpipe |"
+    head = ("| workload | shading | threads | reference (1 thread) | tiled | Embree rays "
+            "| llvmpipe |")
     rule = "|---|---|---:|---:|---:|---:|---:|"
     out = ["## Frame time, ms (fastest repetition; lower is better)", "", head, rule]
     for w, s, t in cases:
@@ -121,6 +122,17 @@ def frame_tables(rec):
     return out
 
 
+def shared_machine_note(ctx):
+    """A warning when other processes were running: load above the CPU count."""
+    load = ctx.get("load_avg") or [0.0]
+    cpus = ctx.get("num_cpus", 1)
+    if load[0] <= cpus:
+        return []
+    return [f"- **The machine was shared**: load average {load[0]:.1f} on {cpus} hardware "
+            "threads when the run started, so other processes took CPU time from every case "
+            "(2-thread cases most) and the ratios carry that noise."]
+
+
 def notes(rec):
     labels = {b.get("label", "") for k, b in rec.items() if k[0] == "Tiled_Frame"}
     out = []
@@ -146,6 +158,7 @@ def main(bench_dir, out_path):
             continue
         ctx, runs = load_runs(os.path.join(bench_dir, f))
         load = ", ".join(f"{x:.1f}" for x in ctx.get("load_avg", []))
+        busy = shared_machine_note(ctx)
         lines += [f"## {f[:-5]}", "",
                   f"- Machine: {machine.get('cpu', '?')}, {ctx.get('num_cpus', '?')} hardware "
                   f"threads at {ctx.get('mhz_per_cpu', '?')} MHz; CPU SIMD: "
@@ -162,7 +175,7 @@ def main(bench_dir, out_path):
                   "depth), OpenGL 3.3 core on EGL surfaceless, mesh uploaded beforehand; "
                   "depth: colour writes off, empty fragment shader; flat: face normal from "
                   "derivatives, one light. llvmpipe threads: LP_NUM_THREADS.",
-                  ] + notes(peer_records(runs)) + [""]
+                  ] + busy + notes(peer_records(runs)) + [""]
         rec = peer_records(runs)
         if rec:
             lines += frame_tables(rec)
