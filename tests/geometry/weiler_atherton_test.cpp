@@ -12,62 +12,11 @@
 namespace tessera::geometry {
 namespace {
 
+using testing::CheckAgainstClipper;
 using testing::IRing;
+using testing::RandomPolygon;
 constexpr SetOperation kOps[4] = {SetOperation::kIntersection, SetOperation::kUnion,
                                   SetOperation::kDifference, SetOperation::kXor};
-
-double EvenOddArea(const Polygon& p) {
-  // Nested rings alternate orientation in the even-odd reading; the generators below
-  // give outer rings and holes around one centre, so |outer| - |holes| is the area.
-  double area = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double a = std::abs(SignedArea(testing::ToReal(p[i])));
-    area += i == 0 ? a : -a;
-  }
-  return area;
-}
-
-// A star-shaped polygon, with a star-shaped hole around the same centre one time in
-// two. The hole's vertices stay a lattice unit inside the outer ring's nearest edge, so
-// (the disk being convex) the rings cannot cross.
-Polygon RandomPolygon(std::mt19937_64& rng, glm::dvec2 centre, double r, int max_count) {
-  const IRing outer = testing::StarPolygon(rng, centre, 0.6 * r, r, 3 + int(rng() % max_count));
-  if (outer.empty()) return {};
-  if (rng() % 2) return {outer};
-  double nearest = r;
-  for (std::size_t i = 0; i < outer.size(); ++i) {
-    const glm::dvec2 p(outer[i]), q(outer[(i + 1) % outer.size()]);
-    const double t = std::clamp(glm::dot(centre - p, q - p) / glm::dot(q - p, q - p), 0.0, 1.0);
-    nearest = std::min(nearest, glm::length(p + t * (q - p) - centre));
-  }
-  const double r_max = nearest - 1.5;
-  if (r_max < 1.0) return {outer};
-  const IRing hole = testing::StarPolygon(rng, centre, 0.3 * r_max, r_max, 3 + int(rng() % 8));
-  if (hole.empty()) return {outer};
-  return {outer, hole};
-}
-
-void CheckAgainstClipper(const Polygon& a, const Polygon& b, std::int64_t factor,
-                         bool general_position, const char* label, int n) {
-  const double scale = std::max(EvenOddArea(a), EvenOddArea(b));
-  double areas[4];
-  for (int k = 0; k < 4; ++k) {
-    const std::vector<Ring> rings = ClipWeilerAtherton(a, b, kOps[k]);
-    const testing::ClipperResult want = testing::ClipperOperation(a, b, kOps[k], factor);
-    areas[k] = TotalArea(rings);
-    EXPECT_TRUE(testing::AreasAgree(areas[k], want.area, scale)) << label << " " << n << " op " << k;
-    if (general_position && kOps[k] != SetOperation::kXor) {  // xor pieces touch at crossings
-      int outer = 0;
-      for (const Ring& r : rings) outer += SignedArea(r) > 0.0;
-      EXPECT_EQ(outer, want.outer_rings) << label << " " << n << " op " << k;
-    }
-  }
-  // Inclusion-exclusion, independent of Clipper.
-  const double area_a = EvenOddArea(a), area_b = EvenOddArea(b);
-  EXPECT_NEAR(areas[1] + areas[0], area_a + area_b, 1e-9 * scale) << label << " " << n;
-  EXPECT_NEAR(areas[2], area_a - areas[0], 1e-9 * scale) << label << " " << n;
-  EXPECT_NEAR(areas[3], areas[1] - areas[0], 1e-9 * scale) << label << " " << n;
-}
 
 TEST(Geometry, WeilerAthertonMatchesClipperInGeneralPosition) {
   std::mt19937_64 rng(31);
