@@ -156,6 +156,9 @@ def main(bench_dir, out_path):
     for f in sorted(os.listdir(bench_dir)):
         if not f.endswith("_bench.json"):
             continue
+        if os.path.getsize(os.path.join(bench_dir, f)) == 0:
+            lines += [f"## {f[:-5]}", "", "No benchmark matched the filter.", ""]
+            continue
         ctx, runs = load_runs(os.path.join(bench_dir, f))
         load = ", ".join(f"{x:.1f}" for x in ctx.get("load_avg", []))
         busy = shared_machine_note(ctx)
