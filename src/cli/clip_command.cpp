@@ -2,6 +2,7 @@
 // SVG for docs/clipping.md (input, clip window or polygon, result). Inputs are fixed
 // or drawn from a seeded generator, so the figures are the same bytes on every run.
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -159,7 +160,9 @@ geo::Polygon Scaled(const std::vector<geo::Ring>& rings, double scale) {
   geo::Polygon p;
   for (const geo::Ring& r : rings) {
     p.emplace_back();
-    for (glm::dvec2 v : r) p.back().push_back({std::llround(v.x * scale), std::llround(v.y * scale)});
+    for (glm::dvec2 v : r) {
+      p.back().push_back({std::llround(v.x * scale), std::llround(v.y * scale)});
+    }
   }
   return p;
 }

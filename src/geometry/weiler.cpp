@@ -85,8 +85,8 @@ std::vector<Segment> BoundarySegments(const Polygon& polygon, const std::string&
   std::sort(vertices.begin(), vertices.end(),
             [](IPoint a, IPoint b) { return a.x != b.x ? a.x < b.x : a.y < b.y; });
   vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
-  std::map<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<std::int64_t, std::int64_t>>,
-           std::pair<int, Segment>> pieces;
+  using Key = std::pair<std::int64_t, std::int64_t>;
+  std::map<std::pair<Key, Key>, std::pair<int, Segment>> pieces;  // parity, piece
   for (const Segment& s : raw) {
     std::vector<std::pair<Param, IPoint>> cuts = {{{0, 1}, s.p}, {{1, 1}, s.q}};
     for (IPoint v : vertices) {
@@ -94,7 +94,8 @@ std::vector<Segment> BoundarySegments(const Polygon& polygon, const std::string&
         cuts.push_back({ParamOf(s.p, s.q, v), v});
       }
     }
-    std::sort(cuts.begin(), cuts.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::sort(cuts.begin(), cuts.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
     for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
       IPoint a = cuts[i].second, b = cuts[i + 1].second;
       if (b.x < a.x || (b.x == a.x && b.y < a.y)) std::swap(a, b);

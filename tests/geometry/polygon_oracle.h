@@ -161,7 +161,8 @@ inline void CheckAgainstClipper(const Polygon& a, const Polygon& b, std::int64_t
     const ClipperResult want = ClipperOperation(a, b, kAllOperations[k], factor);
     areas[k] = TotalArea(rings);
     EXPECT_TRUE(AreasAgree(areas[k], want.area, scale)) << label << " " << n << " op " << k;
-    if (general_position && kAllOperations[k] != SetOperation::kXor) {  // xor pieces touch at crossings
+    // Xor pieces touch at the crossings, so only the other operations count rings.
+    if (general_position && kAllOperations[k] != SetOperation::kXor) {
       int outer = 0;
       for (const Ring& r : rings) outer += SignedArea(r) > 0.0;
       EXPECT_EQ(outer, want.outer_rings) << label << " " << n << " op " << k;

@@ -3,6 +3,7 @@
 // cross-multiplying in __int128), plus the random segment families the tests sweep.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 
@@ -46,6 +47,15 @@ inline ExactClip ExactIntegerClip(std::int64_t ax, std::int64_t ay, std::int64_t
   auto x = [&](Fraction t) { return ax + static_cast<long double>(t.num) * dx / t.den; };
   auto y = [&](Fraction t) { return ay + static_cast<long double>(t.num) * dy / t.den; };
   return {true, x(lo), y(lo), x(hi), y(hi)};
+}
+
+/// The clipper's answer matches the exact one: same visibility, endpoints within tol.
+inline bool MatchesExact(const SegmentClip& r, const ExactClip& e, double tol) {
+  if (r.visible != e.visible) return false;
+  if (!e.visible) return true;
+  auto near = [tol](double x, long double y) { return std::abs(x - double(y)) <= tol; };
+  return near(r.p0.x, e.p0x) && near(r.p0.y, e.p0y) && near(r.p1.x, e.p1x) &&
+         near(r.p1.y, e.p1y);
 }
 
 /// Small-grid integer segments: many points, axis-parallel segments, endpoints on the

@@ -24,11 +24,9 @@ TEST(GeometrySlow, SegmentClippersMatchExactOracleOnMillionsOfSegments) {
     for (const Clipper clip : clippers) {
       const SegmentClip r = clip({double(c.ax), double(c.ay)}, {double(c.bx), double(c.by)},
                                  w, nullptr);
-      const bool ok = r.visible == exact.visible &&
-                      (!exact.visible ||
-                       (std::abs(r.p0.x - exact.p0x) <= tol && std::abs(r.p0.y - exact.p0y) <= tol &&
-                        std::abs(r.p1.x - exact.p1x) <= tol && std::abs(r.p1.y - exact.p1y) <= tol));
-      if (!ok && ++mismatches <= 5) ADD_FAILURE() << "case " << n << " grid " << grid;
+      if (!testing::MatchesExact(r, exact, tol) && ++mismatches <= 5) {
+        ADD_FAILURE() << "case " << n << " grid " << grid;
+      }
     }
   }
   EXPECT_EQ(mismatches, 0);

@@ -33,11 +33,7 @@ void CheckGrid(std::uint64_t seed, int count, int grid) {
     const double tol = 1e-12 * grid;
     for (int k = 0; k < 3; ++k) {
       const SegmentClip r = kClippers[k](a, b, w, nullptr);
-      const bool ok = r.visible == exact.visible &&
-                      (!exact.visible ||
-                       (std::abs(r.p0.x - exact.p0x) <= tol && std::abs(r.p0.y - exact.p0y) <= tol &&
-                        std::abs(r.p1.x - exact.p1x) <= tol && std::abs(r.p1.y - exact.p1y) <= tol));
-      if (!ok) {
+      if (!testing::MatchesExact(r, exact, tol)) {
         ++failures;
         ADD_FAILURE() << kNames[k] << " case " << n << ": window [" << c.w[0] << "," << c.w[2]
                       << "]x[" << c.w[1] << "," << c.w[3] << "] segment (" << c.ax << ","
@@ -71,8 +67,9 @@ TEST(Geometry, SegmentClippersMatchLongDoubleOnRealSegments) {
     const bool surely = ClipLiangBarsky(a, b, shrunk).visible;
     const bool maybe = ClipLiangBarsky(a, b, grown).visible;
     const glm::dvec2 d = b - a;
+    const double lo = std::min(std::abs(d.x), std::abs(d.y));
     const double cond = std::min(1e6, std::max(std::abs(d.x), std::abs(d.y)) /
-                                          std::max(1e-300, std::min(std::abs(d.x), std::abs(d.y))));
+                                          std::max(1e-300, lo));
     const double tol = 1e-11 * (1.0 + cond);
     for (int k = 0; k < 3; ++k) {
       const SegmentClip r = kClippers[k](a, b, w, nullptr);

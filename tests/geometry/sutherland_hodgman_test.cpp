@@ -83,8 +83,8 @@ TEST(Geometry, SutherlandHodgmanDegenerateLatticeCases) {
     const IRing clip = n % 3 == 0 ? IRing{{x0, y0}, {x1, y0}, {x0, y1}}
                                   : IRing{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
     const Ring s = testing::ToReal(subject), c = testing::ToReal(clip);
-    const double want =
-        testing::ClipperOperation({subject}, {clip}, SetOperation::kIntersection, std::int64_t{1} << 40).area;
+    const double want = testing::ClipperOperation({subject}, {clip}, SetOperation::kIntersection,
+                                                  std::int64_t{1} << 40).area;
     const double scale = std::abs(SignedArea(s));
     EXPECT_TRUE(testing::AreasAgree(std::abs(SignedArea(ClipSutherlandHodgman(s, c))), want,
                                     scale)) << n;
