@@ -1,7 +1,7 @@
 // geometry: clipping. The foundation needs homogeneous Sutherland-Hodgman
 // (the rasterizer's near/far/guard-band clip); the lecture's 2D algorithms
-// (Cohen-Sutherland, Liang-Barsky, Nicholl-Lee-Nicholl, Weiler-Atherton) join
-// them here.
+// (Cohen-Sutherland, Liang-Barsky, Nicholl-Lee-Nicholl, 2D Sutherland-Hodgman,
+// Weiler-Atherton) are in the second public header geometry/clip2d.h.
 #pragma once
 
 #include <span>

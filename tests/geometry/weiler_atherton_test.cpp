@@ -94,6 +94,44 @@ TEST(Geometry, WeilerAthertonDegenerateCases) {
   EXPECT_DOUBLE_EQ(TotalArea(ClipWeilerAtherton({}, Rect(0, 0, 1, 1), SetOperation::kUnion)), 1);
 }
 
+// Arbitrary rings on a 5 x 5 lattice: repeated vertices, two-vertex rings, doubled
+// and overlapping edges, touching rings. Each input either is refused with an Error
+// (edges of one polygon cross) or agrees with Clipper; nothing crashes or hangs.
+// Xor is checked as Clipper's union minus its intersection: on such input Clipper's
+// own xor can disagree with its union and intersection (seen: A = 3.5, B = 6.5,
+// A and B = 1.6, A or B = 8.4, Clipper's xor 6.5 instead of 6.8).
+TEST(Geometry, WeilerAthertonArbitraryLatticeRingsNeverBreak) {
+  std::mt19937_64 rng(34);
+  std::uniform_int_distribution<int> g(0, 4);
+  auto random_polygon = [&] {
+    Polygon p(1 + rng() % 2);
+    for (auto& ring : p) {
+      const int n = 2 + int(rng() % 5);
+      for (int i = 0; i < n; ++i) ring.push_back({g(rng), g(rng)});
+    }
+    return p;
+  };
+  constexpr std::int64_t kScale = std::int64_t{1} << 40;
+  int accepted = 0;
+  for (int n = 0; n < 6000; ++n) {
+    const Polygon a = random_polygon(), b = random_polygon();
+    double area[4];
+    try {
+      for (int k = 0; k < 4; ++k) area[k] = TotalArea(ClipWeilerAtherton(a, b, kOps[k]));
+    } catch (const Error&) {
+      continue;
+    }
+    ++accepted;
+    double want[4];
+    for (int k = 0; k < 3; ++k) want[k] = testing::ClipperOperation(a, b, kOps[k], kScale).area;
+    want[3] = want[1] - want[0];
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_TRUE(testing::AreasAgree(area[k], want[k], 1.0)) << n << " op " << k;
+    }
+  }
+  EXPECT_GT(accepted, 1000);
+}
+
 TEST(Geometry, WeilerAthertonIsDeterministic) {
   std::mt19937_64 rng(33);
   Polygon a, b;
