@@ -169,6 +169,10 @@ def main(bench_dir, out_path):
                   f"- Date {machine.get('date', ctx.get('date', '?'))}, commit "
                   f"{machine.get('commit', '?')}, {machine.get('mode', '?')} mode "
                   f"({ctx.get('library_build_type', '?')} build of Google Benchmark itself).",
+                  ] + busy
+        rec = peer_records(runs)
+        if rec:
+            lines += [
                   "- 1920×1080, one sample per pixel at the pixel centre, canonical camera "
                   "(terrain from (0, 1.2, 2.2)); meshes from scene::GenerateWorkload.",
                   "- Wall-clock time per frame. tessera: api::Renderer::Render (+ shade::Shade "
@@ -178,12 +182,9 @@ def main(bench_dir, out_path):
                   "depth), OpenGL 3.3 core on EGL surfaceless, mesh uploaded beforehand; "
                   "depth: colour writes off, empty fragment shader; flat: face normal from "
                   "derivatives, one light. llvmpipe threads: LP_NUM_THREADS.",
-                  ] + busy + notes(peer_records(runs)) + [""]
-        rec = peer_records(runs)
-        if rec:
-            lines += frame_tables(rec)
+                  ] + notes(rec) + [""] + frame_tables(rec)
         else:
-            lines += ["| benchmark | label | median ms | M items/s |", "|---|---|---:|---:|"]
+            lines += ["", "| benchmark | label | ms (median) | M items/s |", "|---|---|---:|---:|"]
             for b in runs:
                 lines.append(f"| {b.get('run_name', b['name'])} | {b.get('label', '')} | "
                              f"{ms(b):.2f} | {b.get('items_per_second', 0) / 1e6:.2f} |")
