@@ -183,7 +183,9 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   }
   if (f.instance_error) std::rethrow_exception(f.instance_error);
   std::int64_t input = 0;
-  for (const scene::Mesh* mesh : f.meshes) input += static_cast<std::int64_t>(mesh->num_triangles());
+  for (const scene::Mesh* mesh : f.meshes) {
+    input += static_cast<std::int64_t>(mesh->num_triangles());
+  }
   AddTriangleCounts(counts, input, stats);
   TileCounts total;  // summed in tile order
   for (const TileCounts& c : tile_counts) {

@@ -235,8 +235,8 @@ TEST(RasterTiled, RejectsBadInputLikeTheReference) {
   for (const scene::Scene& bad : scenes) {
     VisibilityBuffer vis;
     Stats stats;
-    const std::string expected =
-        ErrorOf([&] { RasterizeReference(bad, RenderOptions{}, SamplePattern::Center(), vis, stats); });
+    const std::string expected = ErrorOf(
+        [&] { RasterizeReference(bad, RenderOptions{}, SamplePattern::Center(), vis, stats); });
     ASSERT_NE(expected, "no error");
     RenderOptions options;
     options.threads = 7;
