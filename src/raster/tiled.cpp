@@ -30,9 +30,11 @@ using namespace detail;  // NOLINT: this file composes the detail stages
 // Triangles per chunk: enough to amortize a task and a bin array (one
 // uint32 per tile), few enough that a frame has many chunks to balance.
 constexpr std::size_t kChunkTriangles = 4096;
-// Chunks set up before the tiles consume them: bounds the frame's
-// RasterTriangles (~300 bytes each) to ~40 MB while keeping every core busy.
-constexpr std::size_t kPassChunks = 32;
+// Chunks set up before the tiles consume them: 4 x 4096 RasterTriangles
+// (~300 bytes each, ~5 MB) stay mostly in cache between setup and the tile
+// stage; measured on sphere_1m, 32 chunks per pass (~40 MB) made the frame
+// 1.6x slower.
+constexpr std::size_t kPassChunks = 4;
 // Vertices per task of the vertex stage.
 constexpr std::size_t kVertexGrain = 16384;
 
