@@ -258,7 +258,12 @@ TileKernel ChooseTileKernel(const std::string& isa, const std::string& where) {
   if (isa == "auto") {
     target = available.empty() ? HWY_EMU128 : available.front();
   } else {
-    const std::int64_t wanted = TargetOfName(isa);
+    std::int64_t wanted = TargetOfName(isa);
+    // The portable fallback is EMU128 or SCALAR, whichever this build has.
+    if (wanted == HWY_EMU128 &&
+        std::find(available.begin(), available.end(), HWY_SCALAR) != available.end()) {
+      wanted = HWY_SCALAR;
+    }
     if (wanted == 0) Fail(where, "isa '" + isa + "' is not auto, scalar, sse4, avx2 or avx512");
     if (std::find(available.begin(), available.end(), wanted) == available.end()) {
       std::string names;

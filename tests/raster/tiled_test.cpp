@@ -190,6 +190,8 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
         RasterizeTiled(testing::MakeScene(8, 8, s.camera), options, SamplePattern::Center(),
                        probe, probe_stats);
       } catch (const Error& e) {
+        // Only a wide target may be missing; the portable one always exists.
+        EXPECT_NE(std::string(isa), "scalar") << e.what();
         EXPECT_NE(std::string(e.what()).find("not supported"), std::string::npos) << e.what();
         continue;  // this CPU lacks the target
       }
@@ -201,7 +203,7 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
       ++ran;
     }
   }
-  EXPECT_GE(ran, 3 * 2);  // at least scalar (EMU128) and auto
+  EXPECT_GE(ran, 3 * 2);  // at least scalar (EMU128 or SCALAR) and auto
   RenderOptions bad;
   bad.isa = "mmx";
   VisibilityBuffer vis;
