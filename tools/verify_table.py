@@ -28,7 +28,8 @@ def main(report_dir, out_path):
             r = json.load(f)
         o = r["options"]
         rows.append(
-            f"| {name} | {r['width']}×{r['height']} | {r['raster']['triangles']['input']:,} | "
+            f"| {name} | {o.get('engine', 'reference')} {r['raster'].get('isa', '')} | "
+            f"{r['width']}×{r['height']} | {r['raster']['triangles']['input']:,} | "
             f"{o['depth']} | {o['subpixel_bits']} | {o['cull']} | {r['samples']:,} | "
             f"{r['agree']:,} | {r['edge']:,} | {r['depth_tie']:,} | **{r['unexplained']:,}** | "
             f"{r['depth_error']['max']:.2e} | {r['raster']['timings_ms']['frame']:.0f} | "
@@ -43,13 +44,13 @@ def main(report_dir, out_path):
         "do not edit by hand.",
         "",
         f"Machine: {cpu_model()}, {os.cpu_count()} hardware threads. Commit {commit}. "
-        "Engine: scalar reference rasterizer. Truth: Embree 3, robust mode, one ray per "
+        "Truth: Embree 3, robust mode, one ray per "
         "sample at the pixel centre.",
         "",
-        "| scene | image | triangles | depth | sub-pixel bits | cull | samples | agree | "
+        "| scene | engine | image | triangles | depth | sub-pixel bits | cull | samples | agree | "
         "edge | depth tie | unexplained | max depth error | raster ms | BVH build ms | "
         "trace ms |",
-        "|---|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         *rows,
         "",
         "Classes (docs/verification.md): *edge* — the sample lies within the vertex-snapping "

@@ -143,7 +143,7 @@ std::optional<Engine> ParseEngine(std::string_view text);
 
 /// Every knob of a frame. Each is reported in stats.
 struct RenderOptions {
-  Engine engine = Engine::kReference;
+  Engine engine = Engine::kTiled;
   std::string isa = "auto";                ///< SIMD target: auto, scalar, sse4, avx2, avx512
   DepthFormat depth = DepthFormat::kF32Reversed;
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
