@@ -108,7 +108,7 @@ nlohmann::json ReportJson(const Verification& v, const scene::Scene& scene,
 }
 
 void WriteImage(const std::filesystem::path& path, const Frame& frame,
-                const scene::Scene& scene, shade::Shading shading) {
+                const scene::Scene& scene, const shade::ShadeOptions& shading) {
   const std::string ext = path.extension().string();
   if (ext != ".png" && ext != ".exr") {
     Fail(path.string(), "unknown image format '" + ext + "' (expected .png or .exr)");

@@ -62,8 +62,9 @@ nlohmann::json ReportJson(const Verification& verification, const scene::Scene& 
 nlohmann::json OptionsJson(const RenderOptions& options);
 
 /// Writes the image named by `path`'s extension (.png or .exr), shading the
-/// frame first. Throws Error for any other extension.
+/// frame first (with the options' thread count; the image is the same for
+/// any). Throws Error for any other extension.
 void WriteImage(const std::filesystem::path& path, const Frame& frame,
-                const scene::Scene& scene, shade::Shading shading);
+                const scene::Scene& scene, const shade::ShadeOptions& shading);
 
 }  // namespace tessera::api

@@ -170,7 +170,7 @@ int RunImageCommand(const RenderArgs& args, bool ray_cast) {
   const api::Frame frame = ray_cast
                                ? api::Truth(s, options, (options.cull & kCullBackface) != 0)
                                : api::Renderer(options).Render(s);
-  api::WriteImage(args.output, frame, s, shading);
+  api::WriteImage(args.output, frame, s, {shading, {}, options.threads});
   WriteStats(args.common.stats_path, frame, load_stats, options);
   char line[160];
   if (ray_cast) {
@@ -202,7 +202,9 @@ int RunVerify(const VerifyArgs& args) {
 
   if (!args.json_path.empty()) io::WriteJson(args.json_path, api::ReportJson(v, s, options));
   WriteStats(args.common.stats_path, v.raster, load_stats, options);
-  if (!args.output.empty()) api::WriteImage(args.output, v.raster, s, shading);
+  if (!args.output.empty()) {
+    api::WriteImage(args.output, v.raster, s, {shading, {}, options.threads});
+  }
   if (!args.error_image.empty()) {
     const Image errors = compare::ErrorImage(v.report, v.raster.visibility);
     if (args.error_image.ends_with(".exr")) {

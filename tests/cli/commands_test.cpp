@@ -109,4 +109,31 @@ TEST_F(Cli, GenWritesAPlyThatInfoReads) {
   EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
 }
 
+TEST_F(Cli, SceneShadingIsUsedUnlessTheCommandLineOverridesIt) {
+  const fs::path phong_scene = dir_ / "phong.json";
+  std::ofstream(phong_scene) << R"({"shading": "phong", "image": {"width": 96, "height": 54},
+    "meshes": [{"generate": {"kind": "sphere", "triangles": 800},
+                "material": {"ks": 0.6, "shininess": 20}}]})";
+  std::string out;
+  const auto render = [&](const std::string& extra, const std::string& name) {
+    EXPECT_EQ(RunTessera("render " + phong_scene.string() + " -q " + extra + " -o " +
+                             (dir_ / name).string(), &out), 0) << out;
+    return ReadAll(dir_ / name);
+  };
+  const std::string from_scene = render("", "scene.png");
+  EXPECT_EQ(from_scene, render("--shading phong", "phong.png"));
+  EXPECT_NE(from_scene, render("--shading flat", "flat.png"));
+}
+
+TEST_F(Cli, ClipWritesTheFigures) {
+  std::string out;
+  ASSERT_EQ(RunTessera("clip -o " + dir_.string(), &out), 0) << out;
+  for (const char* name : {"clip-segments.svg", "clip-sutherland-hodgman.svg",
+                           "clip-weiler-atherton.svg"}) {
+    const std::string svg = ReadAll(dir_ / name);
+    EXPECT_NE(svg.find("<svg"), std::string::npos) << name;
+    EXPECT_NE(svg.find("</svg>"), std::string::npos) << name;
+  }
+}
+
 }  // namespace
