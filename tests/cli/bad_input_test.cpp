@@ -1,5 +1,6 @@
 // The program on bad input: every case exits 2, says which file and what is
 // wrong, and leaves no output file behind (not even a temporary).
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -8,36 +9,18 @@
 #include <fstream>
 #include <string>
 
-#include <gtest/gtest.h>
+#include "cli/run_program.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-RunResult RunTessera(const std::string& args) {
-  const std::string cmd = std::string(TESSERA_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using tessera::testing::RunProgram;
+using tessera::testing::RunResult;
 
 class CliBadInput : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tessera-cli-" + std::string(::testing::UnitTest::GetInstance()
-                                             ->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = tessera::testing::FreshTestDir("tessera-cli-"); }
   void TearDown() override { fs::remove_all(dir_); }
 
   fs::path Write(const std::string& name, const std::string& content) {
@@ -49,7 +32,8 @@ class CliBadInput : public ::testing::Test {
   fs::path SceneWithMesh(const std::string& mesh_name, const std::string& camera = "") {
     return Write("scene.json", R"({"camera": {)" + camera +
                                    R"(}, "image": {"width": 64, "height": 36},
-                                   "meshes": [{"file": ")" + mesh_name + R"("}]})");
+                                   "meshes": [{"file": ")" +
+                                   mesh_name + R"("}]})");
   }
   fs::path SceneText(const std::string& text) { return Write("scene.json", text); }
 
@@ -58,7 +42,7 @@ class CliBadInput : public ::testing::Test {
   void ExpectRejected(const fs::path& scene, const std::string& file_part,
                       const std::string& problem) {
     const fs::path out = dir_ / "out.png";
-    const RunResult r = RunTessera("render " + scene.string() + " -q -o " + out.string());
+    const RunResult r = RunProgram("render " + scene.string() + " -q -o " + out.string());
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(r.output.find(file_part), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(problem), std::string::npos) << r.output;
@@ -75,9 +59,7 @@ const char* kPlyHeader =
     "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
     "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
 
-TEST_F(CliBadInput, MissingSceneFile) {
-  ExpectRejected(dir_ / "nope.json", "nope.json", "");
-}
+TEST_F(CliBadInput, MissingSceneFile) { ExpectRejected(dir_ / "nope.json", "nope.json", ""); }
 
 TEST_F(CliBadInput, MissingMeshFile) {
   ExpectRejected(SceneWithMesh("absent.ply"), "absent.ply", "");
@@ -101,8 +83,8 @@ TEST_F(CliBadInput, NonFinitePosition) {
 TEST_F(CliBadInput, DropNonFiniteRendersAndWarns) {
   Write("n.ply", std::string(kPlyHeader) + "0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n");
   const fs::path out = dir_ / "ok.png";
-  const RunResult r =
-      RunTessera("render " + SceneWithMesh("n.ply").string() + " --drop-nonfinite -o " + out.string());
+  const RunResult r = RunProgram("render " + SceneWithMesh("n.ply").string() +
+                                 " --drop-nonfinite -o " + out.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("dropped 1"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(out));
@@ -141,7 +123,7 @@ TEST_F(CliBadInput, ZeroImageSize) {
 TEST_F(CliBadInput, NegativeImageSizeFromTheCommandLine) {
   const fs::path scene = SceneText(R"({"meshes": [{"generate": {"kind": "cube"}}]})");
   const RunResult r =
-      RunTessera("render " + scene.string() + " --height -5 -o " + (dir_ / "o.png").string());
+      RunProgram("render " + scene.string() + " --height -5 -o " + (dir_ / "o.png").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "o.png"));
 }
@@ -163,29 +145,31 @@ TEST_F(CliBadInput, FieldOfViewOutOfRange) {
 
 TEST_F(CliBadInput, EyeEqualsTarget) {
   Write("c.ply", std::string(kPlyHeader) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  ExpectRejected(SceneWithMesh("c.ply", R"("eye": [1, 2, 3], "target": [1, 2, 3])"),
-                 "scene.json", "");
+  ExpectRejected(SceneWithMesh("c.ply", R"("eye": [1, 2, 3], "target": [1, 2, 3])"), "scene.json",
+                 "");
 }
 
 TEST_F(CliBadInput, UpParallelToViewDirection) {
   Write("c.ply", std::string(kPlyHeader) + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  ExpectRejected(SceneWithMesh("c.ply", R"("eye": [0, 3, 0], "target": [0, 0, 0], "up": [0, 1, 0])"),
-                 "scene.json", "up");
+  ExpectRejected(
+      SceneWithMesh("c.ply", R"("eye": [0, 3, 0], "target": [0, 0, 0], "up": [0, 1, 0])"),
+      "scene.json", "up");
 }
 
 TEST_F(CliBadInput, MeshLargerThanMemory) {
-  Write("huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000000\n"
-                    "property float x\nproperty float y\nproperty float z\nelement face 1\n"
-                    "property list uchar int vertex_indices\nend_header\n");
+  Write("huge.ply",
+        "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000000\n"
+        "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+        "property list uchar int vertex_indices\nend_header\n");
   ExpectRejected(SceneWithMesh("huge.ply"), "huge.ply", "memory");
 }
 
 TEST_F(CliBadInput, UnknownOptionValues) {
   const fs::path scene = SceneText(R"({"meshes": [{"generate": {"kind": "cube"}}]})");
-  for (const char* bad : {"--depth f64", "--subpixel-bits 7", "--cull backfce",
-                          "--front-face left", "--shading toon"}) {
+  for (const char* bad : {"--depth f64", "--subpixel-bits 7", "--cull backfce", "--front-face left",
+                          "--shading toon"}) {
     const RunResult r =
-        RunTessera("render " + scene.string() + " " + bad + " -o " + (dir_ / "o.png").string());
+        RunProgram("render " + scene.string() + " " + bad + " -o " + (dir_ / "o.png").string());
     EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.output;
     EXPECT_FALSE(fs::exists(dir_ / "o.png")) << bad;
   }
@@ -194,7 +178,7 @@ TEST_F(CliBadInput, UnknownOptionValues) {
 TEST_F(CliBadInput, UnknownImageExtensionWritesNothing) {
   const fs::path scene = SceneText(R"({"image": {"width": 32, "height": 18},
                                       "meshes": [{"generate": {"kind": "cube"}}]})");
-  const RunResult r = RunTessera("render " + scene.string() + " -o " + (dir_ / "o.bmp").string());
+  const RunResult r = RunProgram("render " + scene.string() + " -o " + (dir_ / "o.bmp").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("o.bmp"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "o.bmp"));

@@ -1,30 +1,26 @@
 // The program end to end on small scenes: render writes the image and the
 // stats the contract promises, verify passes with zero unexplained samples and
 // writes its report, and the same command twice writes identical bytes.
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
+#include "cli/run_program.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
 int RunTessera(const std::string& args, std::string* output = nullptr) {
-  const std::string cmd = std::string(TESSERA_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  if (output) *output = out;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  tessera::testing::RunResult r = tessera::testing::RunProgram(args);
+  if (output) *output = std::move(r.output);
+  return r.exit_code;
 }
 
 std::string ReadAll(const fs::path& p) {
@@ -35,11 +31,7 @@ std::string ReadAll(const fs::path& p) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tessera-cmd-" + std::string(::testing::UnitTest::GetInstance()
-                                             ->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = tessera::testing::FreshTestDir("tessera-cmd-");
     scene_ = dir_ / "scene.json";
     std::ofstream(scene_) << R"({"image": {"width": 160, "height": 90}, "meshes": [
       {"generate": {"kind": "sphere", "triangles": 2000}, "matrix": [0.6,0,0,-0.7, 0,0.6,0,0, 0,0,0.6,0, 0,0,0,1],
@@ -53,7 +45,10 @@ class Cli : public ::testing::Test {
 TEST_F(Cli, RenderWritesImageAndStats) {
   std::string out;
   ASSERT_EQ(RunTessera("render " + scene_.string() + " -o " + (dir_ / "a.png").string() +
-                    " --stats " + (dir_ / "s.json").string(), &out), 0) << out;
+                           " --stats " + (dir_ / "s.json").string(),
+                       &out),
+            0)
+      << out;
   EXPECT_GT(fs::file_size(dir_ / "a.png"), 100u);
   const auto stats = nlohmann::json::parse(ReadAll(dir_ / "s.json"));
   EXPECT_GT(stats["timings_ms"]["frame"].get<double>(), 0.0);
@@ -74,16 +69,20 @@ TEST_F(Cli, RenderIsDeterministicForPngAndExr) {
 }
 
 TEST_F(Cli, VerifyPassesAndReports) {
-  for (const char* options : {"", "--cull frustum,backface", "--depth u16", "--depth f32",
-                              "--subpixel-bits 4"}) {
+  for (const char* options :
+       {"", "--cull frustum,backface", "--depth u16", "--depth f32", "--subpixel-bits 4"}) {
     std::string out;
     const fs::path report = dir_ / "r.json";
     ASSERT_EQ(RunTessera("verify " + scene_.string() + " " + options + " --json " + report.string(),
-                  &out), 0) << options << "\n" << out;
+                         &out),
+              0)
+        << options << "\n"
+        << out;
     const auto r = nlohmann::json::parse(ReadAll(report));
     EXPECT_EQ(r["samples"].get<long>(), 160 * 90);
     EXPECT_EQ(r["agree"].get<long>() + r["edge"].get<long>() + r["depth_tie"].get<long>() +
-                  r["unexplained"].get<long>(), 160 * 90);
+                  r["unexplained"].get<long>(),
+              160 * 90);
     EXPECT_EQ(r["unexplained"].get<long>(), 0) << options;
     EXPECT_GT(r["agree"].get<long>(), 160 * 90 / 2);
     EXPECT_NE(out.find("unexplained"), std::string::npos);
@@ -117,7 +116,10 @@ TEST_F(Cli, SceneShadingIsUsedUnlessTheCommandLineOverridesIt) {
   std::string out;
   const auto render = [&](const std::string& extra, const std::string& name) {
     EXPECT_EQ(RunTessera("render " + phong_scene.string() + " -q " + extra + " -o " +
-                             (dir_ / name).string(), &out), 0) << out;
+                             (dir_ / name).string(),
+                         &out),
+              0)
+        << out;
     return ReadAll(dir_ / name);
   };
   const std::string from_scene = render("", "scene.png");
@@ -128,8 +130,8 @@ TEST_F(Cli, SceneShadingIsUsedUnlessTheCommandLineOverridesIt) {
 TEST_F(Cli, ClipWritesTheFigures) {
   std::string out;
   ASSERT_EQ(RunTessera("clip -o " + dir_.string(), &out), 0) << out;
-  for (const char* name : {"clip-segments.svg", "clip-sutherland-hodgman.svg",
-                           "clip-weiler-atherton.svg"}) {
+  for (const char* name :
+       {"clip-segments.svg", "clip-sutherland-hodgman.svg", "clip-weiler-atherton.svg"}) {
     const std::string svg = ReadAll(dir_ / name);
     EXPECT_NE(svg.find("<svg"), std::string::npos) << name;
     EXPECT_NE(svg.find("</svg>"), std::string::npos) << name;
