@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -118,30 +118,13 @@ void BM_Fillrate(benchmark::State& state, int leg, bool front_to_back, int threa
   const scene::Scene& s = CachedFillScene(leg, front_to_back);
   RenderOptions options;
   options.threads = threads;
-  const api::Renderer renderer(options);
-  bench::StatsMean mean;
-  api::Frame frame;
-  for (auto _ : state) {
-    try {
-      frame = renderer.Render(s);
-    } catch (const Error& e) {
-      state.SkipWithError(e.what());
-      return;
-    }
-    benchmark::DoNotOptimize(frame.visibility.depth.data());
-    mean.Add(frame.stats);
-  }
-  mean.Report(state);
+  const std::optional<api::Frame> frame = bench::RunFrames(state, api::Renderer(options), s);
+  if (!frame) return;
   const auto triangles = static_cast<std::int64_t>(s.meshes[0].num_triangles());
-  state.SetItemsProcessed(state.iterations() * triangles);
-  state.counters["triangles"] = static_cast<double>(triangles);
   state.counters["pixels"] = static_cast<double>(triangles) * 0.5 * leg * leg;
   bool calibrated = false;
   state.counters["cpu_mhz"] = bench::NominalMhz(&calibrated);
   state.counters["mhz_calibrated"] = calibrated ? 1.0 : 0.0;
-  state.counters["threads_used"] = static_cast<double>(frame.stats.counts["threads"]);
-  const auto isa = frame.stats.info.find("isa");
-  state.SetLabel(isa == frame.stats.info.end() ? "?" : isa->second);
 }
 
 void Register() {
@@ -163,15 +146,5 @@ void Register() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  try {
-    Register();
-  } catch (const tessera::Error& e) {
-    std::fprintf(stderr, "fillrate_bench: %s\n", e.what());
-    return 1;
-  }
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tessera::bench::Main(argc, argv, "fillrate_bench", Register);
 }

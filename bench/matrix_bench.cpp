@@ -6,7 +6,6 @@
 // product at every thread count; default and quick run a subset (Register).
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -48,33 +47,18 @@ void BM_Matrix(benchmark::State& state, const Case& c) {
   options.cull = *ParseCull(c.cull);
   options.depth = c.depth;
   options.threads = c.threads;
-  const api::Renderer renderer(options);
   shade::ShadeOptions shading;
   shading.shading = c.shading;
   shading.threads = c.threads;
-  bench::StatsMean mean;
-  api::Frame frame;
-  for (auto _ : state) {
-    try {
-      frame = renderer.Render(s);
-      if (c.shading != shade::Shading::kNone) {
-        ScopedTimer timer(frame.stats, "shade");
-        const Image image = shade::Shade(frame.visibility, s, shading);
-        benchmark::DoNotOptimize(image.pixels.data());
-      }
-    } catch (const Error& e) {
-      state.SkipWithError(e.what());
-      return;
-    }
-    benchmark::DoNotOptimize(frame.visibility.depth.data());
-    mean.Add(frame.stats);
+  bench::AfterFrame shade_frame;
+  if (c.shading != shade::Shading::kNone) {
+    shade_frame = [&](api::Frame& frame) {
+      ScopedTimer timer(frame.stats, "shade");
+      const Image image = shade::Shade(frame.visibility, s, shading);
+      benchmark::DoNotOptimize(image.pixels.data());
+    };
   }
-  mean.Report(state);
-  const auto triangles = static_cast<std::int64_t>(s.meshes[0].num_triangles());
-  state.SetItemsProcessed(state.iterations() * triangles);
-  state.counters["triangles"] = static_cast<double>(triangles);
-  state.counters["threads_used"] = static_cast<double>(frame.stats.counts["threads"]);
-  state.SetLabel(frame.stats.info["isa"]);
+  bench::RunFrames(state, api::Renderer(options), s, shade_frame);
 }
 
 void Add(const Case& c) {
@@ -127,15 +111,5 @@ void Register() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  try {
-    Register();
-  } catch (const tessera::Error& e) {
-    std::fprintf(stderr, "matrix_bench: %s\n", e.what());
-    return 1;
-  }
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tessera::bench::Main(argc, argv, "matrix_bench", Register);
 }

@@ -9,7 +9,6 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include <cstdint>
-#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -104,15 +103,5 @@ void Register() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  try {
-    Register();
-  } catch (const tessera::Error& e) {
-    std::fprintf(stderr, "memory_bench: %s\n", e.what());
-    return 1;
-  }
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tessera::bench::Main(argc, argv, "memory_bench", Register);
 }

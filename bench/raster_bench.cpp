@@ -5,7 +5,6 @@
 // Stats; label = the SIMD target that ran.
 #include <benchmark/benchmark.h>
 
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -25,25 +24,7 @@ void BM_Raster(benchmark::State& state, const std::string& workload, int threads
   RenderOptions options;
   options.threads = threads;
   options.tile_px = tile_px;
-  const api::Renderer renderer(options);
-  bench::StatsMean mean;
-  api::Frame frame;
-  for (auto _ : state) {
-    try {
-      frame = renderer.Render(s);
-    } catch (const Error& e) {
-      state.SkipWithError(e.what());
-      return;
-    }
-    benchmark::DoNotOptimize(frame.visibility.depth.data());
-    mean.Add(frame.stats);
-  }
-  mean.Report(state);
-  const auto triangles = static_cast<std::int64_t>(s.meshes[0].num_triangles());
-  state.SetItemsProcessed(state.iterations() * triangles);
-  state.counters["triangles"] = static_cast<double>(triangles);
-  state.counters["threads_used"] = static_cast<double>(frame.stats.counts["threads"]);
-  state.SetLabel(frame.stats.info["isa"]);
+  bench::RunFrames(state, api::Renderer(options), s);
 }
 
 void Add(const std::string& family, const std::string& workload, int threads, int tile_px) {
@@ -69,15 +50,5 @@ void Register() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  try {
-    Register();
-  } catch (const tessera::Error& e) {
-    std::fprintf(stderr, "raster_bench: %s\n", e.what());
-    return 1;
-  }
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tessera::bench::Main(argc, argv, "raster_bench", Register);
 }

@@ -1,14 +1,20 @@
 // Shared benchmark glue: run mode and thread list from the environment,
-// workload cache, nominal CPU frequency, Stats → counters.
+// workload cache, nominal CPU frequency, Stats → counters, the frame loop,
+// peak-RSS probes and main().
 #include "detail/common.h"
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <sstream>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace tessera::bench {
 
@@ -150,5 +156,77 @@ void StatsMean::Report(benchmark::State& state) const {
 double Fastest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 
 void KeepFastest(benchmark::internal::Benchmark* b) { b->ComputeStatistics("min", Fastest); }
+
+std::optional<api::Frame> RunFrames(benchmark::State& state, const api::Renderer& renderer,
+                                    const scene::Scene& scene, const AfterFrame& after) {
+  StatsMean mean;
+  api::Frame frame;
+  for (auto _ : state) {
+    try {
+      frame = renderer.Render(scene);
+      if (after) after(frame);
+    } catch (const Error& e) {
+      state.SkipWithError(e.what());
+      return std::nullopt;
+    }
+    benchmark::DoNotOptimize(frame.visibility.depth.data());
+    mean.Add(frame.stats);
+  }
+  mean.Report(state);
+  const auto triangles = static_cast<std::int64_t>(scene.meshes.at(0).num_triangles());
+  state.SetItemsProcessed(state.iterations() * triangles);
+  state.counters["triangles"] = static_cast<double>(triangles);
+  state.counters["threads_used"] = static_cast<double>(frame.stats.counts["threads"]);
+  const auto isa = frame.stats.info.find("isa");
+  state.SetLabel(isa == frame.stats.info.end() ? "?" : isa->second);
+  return frame;
+}
+
+namespace {
+
+// A "Key:   1234 kB" line of /proc/self/status in bytes, -1 when absent.
+double StatusBytes(const std::string& wanted) {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == wanted) {
+      double kb = 0;
+      status >> kb;
+      return kb * 1024.0;
+    }
+  }
+  return -1.0;
+}
+
+}  // namespace
+
+bool ResetPeakRss() {
+#if defined(__GLIBC__)
+  // Memory freed by earlier cases stays resident in glibc's arenas and would
+  // be reused unseen; returning it to the system first makes the peak count it.
+  malloc_trim(0);
+#endif
+  std::ofstream clear_refs("/proc/self/clear_refs");
+  clear_refs << "5";
+  clear_refs.flush();
+  return static_cast<bool>(clear_refs);
+}
+
+double PeakRssBytes() { return StatusBytes("VmHWM:"); }
+double CurrentRssBytes() { return StatusBytes("VmRSS:"); }
+
+int Main(int argc, char** argv, const char* binary, const std::function<void()>& add) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  try {
+    add();
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s: %s\n", binary, e.what());
+    return 1;
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
 
 }  // namespace tessera::bench

@@ -1,15 +1,19 @@
 // What every benchmark binary shares: the canonical workloads made once per
 // process, the run mode and thread list tools/bench passes in the environment,
-// the CPU's nominal frequency, and a frame's Stats turned into Google Benchmark
-// counters (per-stage milliseconds, triangles per fate, bytes of the floor).
+// the CPU's nominal frequency, a frame's Stats turned into Google Benchmark
+// counters (per-stage milliseconds, triangles per fate, bytes of the floor),
+// the timed frame loop (RunFrames), peak-RSS probes and the common main().
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "api/api.h"
 #include "core/core.h"
 #include "scene/scene.h"
 
@@ -63,5 +67,30 @@ double Fastest(const std::vector<double>& v);
 
 /// Adds the "min" statistic to a benchmark family.
 void KeepFastest(benchmark::internal::Benchmark* b);
+
+/// Runs inside every timed frame, after Render (e.g. shading); may be empty.
+using AfterFrame = std::function<void(api::Frame&)>;
+
+/// The timed loop of a frame benchmark: renders `scene` with `renderer` once
+/// per iteration (then `after`), and reports the mean Stats (StatsMean), items
+/// = the first mesh's triangles per frame, counters triangles and threads_used,
+/// label = the SIMD target ("?" when the frame names none). An Error skips the
+/// benchmark with its message and returns nullopt; else the last frame.
+std::optional<api::Frame> RunFrames(benchmark::State& state, const api::Renderer& renderer,
+                                    const scene::Scene& scene, const AfterFrame& after = {});
+
+/// Returns free heap memory to the system (glibc malloc_trim) and resets the
+/// process's peak resident set to the current one (Linux /proc/self/clear_refs
+/// "5"); false where that is not possible.
+bool ResetPeakRss();
+/// Peak and current resident set in bytes (VmHWM, VmRSS of /proc/self/status);
+/// -1 when /proc does not say.
+double PeakRssBytes();
+double CurrentRssBytes();
+
+/// A benchmark binary's main(): initializes Google Benchmark, calls `add`
+/// (which registers the cases; an Error there is printed as "<binary>: ..."
+/// with exit status 1), runs the cases that match the filter.
+int Main(int argc, char** argv, const char* binary, const std::function<void()>& add);
 
 }  // namespace tessera::bench
