@@ -2,6 +2,7 @@
 // and records what every stage measured.
 #include "api/api.h"
 
+#include "api/detail/hidden_line.h"
 #include "io/io.h"
 #include "raster/raster.h"
 #include "truth/truth.h"
@@ -82,6 +83,7 @@ Verification Verify(const scene::Scene& scene, const RenderOptions& options) {
     return VerifyABuffer(scene, options, shade::ParseShading(scene.shading)
                                              .value_or(shade::Shading::kFlat));
   }
+  if (options.method == Method::kHiddenLine) return detail::VerifyHiddenLine(scene, options);
   Verification v;
   v.raster = Renderer(options).Render(scene);
   const bool culls_backfaces = (options.cull & kCullBackface) != 0;

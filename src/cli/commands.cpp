@@ -211,9 +211,14 @@ int RunImageCommand(const RenderArgs& args, bool ray_cast) {
                " (" + Describe(s, options) + ")");
   if (!ray_cast && options.method == Method::kHiddenLine &&
       std::filesystem::path(args.output).extension() == ".svg") {
-    Stats stats;
-    api::WriteHiddenLineSvg(args.output, s, options, stats);
-    progress.Say("wrote " + args.output);
+    api::Frame vectors;
+    api::WriteHiddenLineSvg(args.output, s, options, vectors.stats);
+    vectors.stats.info["method"] = std::string(ToString(options.method));
+    WriteStats(args.common.stats_path, vectors, load_stats, options);
+    char line[160];
+    std::snprintf(line, sizeof line, "frame %.1f ms, %lld edges", Ms(vectors.stats, "frame"),
+                  static_cast<long long>(vectors.stats.counts["hidden_line.edges"]));
+    progress.Say(std::string(line) + "; wrote " + args.output);
     return kExitOk;
   }
   const api::Frame frame = ray_cast

@@ -16,6 +16,7 @@ namespace {
 
 using test::CheckAgainstZBuffer;
 using test::ExpectExplained;
+using test::RandomScenes;
 
 RenderOptions Bsp() {
   RenderOptions o;
@@ -23,18 +24,25 @@ RenderOptions Bsp() {
   return o;
 }
 
-TEST(Bsp, RandomOverlappingTrianglesAreExplained) {
-  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    const scene::Scene scene = test::RandomTriangles(seed, 24, 0.5);
+test::RandomSceneCase RandomCase() {
+  test::RandomSceneCase c;
+  c.name = "Bsp";
+  c.options = [](std::uint64_t seed) {
     RenderOptions o = Bsp();
     o.samples = seed % 2 ? 1 : 4;
     o.depth = seed % 3 == 0 ? DepthFormat::kU16 : DepthFormat::kF32Reversed;
-    const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
-    ExpectExplained(check, "seed " + std::to_string(seed));
+    return o;
+  };
+  c.expect = [](const test::MethodCheck& check, const std::string& what) {
+    ExpectExplained(check, what);
     EXPECT_GT(check.report.agree, check.report.samples * 9 / 10) << test::Describe(check.report);
     EXPECT_GE(check.method.stats.counts.at("bsp.nodes"), 1);
-  }
+  };
+  return c;
 }
+
+INSTANTIATE_TEST_SUITE_P(Bsp, RandomScenes, ::testing::Values(RandomCase()),
+                         test::RandomSceneName);
 
 TEST(Bsp, MeshesFromSeveralEyesAreExplained) {
   std::mt19937_64 rng(7);

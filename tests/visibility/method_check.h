@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -99,6 +100,31 @@ inline void ExpectExplained(const MethodCheck& check, const std::string& what) {
               " depth " + std::to_string(b.depth[i]);
   }
   EXPECT_EQ(check.report.unexplained, 0) << what << ": " << Describe(check.report) << detail;
+}
+
+/// One method's sweep over random overlapping and interpenetrating
+/// triangles (RandomTriangles of seeds 1..12, 0.5 in size): the options for
+/// each seed and what every check must satisfy. Each method's test file
+/// instantiates RandomScenes with its case; the one TEST_P is in
+/// random_scenes_test.cpp.
+struct RandomSceneCase {
+  std::string name;
+  int triangles = 24;
+  std::function<RenderOptions(std::uint64_t seed)> options;
+  std::function<void(const MethodCheck& check, const std::string& what)> expect;
+};
+
+class RandomScenes : public ::testing::TestWithParam<RandomSceneCase> {};
+
+inline std::string RandomSceneName(const ::testing::TestParamInfo<RandomSceneCase>& info) {
+  return info.param.name;
+}
+
+inline void RunRandomScenes(const RandomSceneCase& c) {
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    const scene::Scene scene = RandomTriangles(seed, c.triangles, 0.5);
+    c.expect(CheckAgainstZBuffer(scene, c.options(seed)), "seed " + std::to_string(seed));
+  }
 }
 
 }  // namespace tessera::test

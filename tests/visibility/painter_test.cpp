@@ -16,6 +16,7 @@ namespace {
 
 using test::CheckAgainstZBuffer;
 using test::ExpectExplained;
+using test::RandomScenes;
 
 RenderOptions Painter() {
   RenderOptions o;
@@ -23,18 +24,25 @@ RenderOptions Painter() {
   return o;
 }
 
-TEST(Painter, RandomOverlappingTrianglesAreExplained) {
-  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    const scene::Scene scene = test::RandomTriangles(seed, 24, 0.5);
+test::RandomSceneCase RandomCase() {
+  test::RandomSceneCase c;
+  c.name = "Painter";
+  c.options = [](std::uint64_t seed) {
     RenderOptions o = Painter();
     o.samples = seed % 2 ? 1 : 4;
     o.depth = seed % 3 == 0 ? DepthFormat::kU24 : DepthFormat::kF32Reversed;
-    const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
-    ExpectExplained(check, "seed " + std::to_string(seed));
+    return o;
+  };
+  c.expect = [](const test::MethodCheck& check, const std::string& what) {
+    ExpectExplained(check, what);
     // The mismatches are a thin minority: edges and tie lines only.
     EXPECT_GT(check.report.agree, check.report.samples * 9 / 10) << test::Describe(check.report);
-  }
+  };
+  return c;
 }
+
+INSTANTIATE_TEST_SUITE_P(Painter, RandomScenes, ::testing::Values(RandomCase()),
+                         test::RandomSceneName);
 
 TEST(Painter, InterpenetratingPairIsCutAndExact) {
   // Two triangles crossing each other along a line through the image centre.

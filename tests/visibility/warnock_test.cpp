@@ -14,6 +14,7 @@ namespace tessera {
 namespace {
 
 using test::CheckAgainstZBuffer;
+using test::RandomScenes;
 
 RenderOptions Warnock() {
   RenderOptions o;
@@ -27,18 +28,24 @@ void ExpectIdentical(const test::MethodCheck& check, const std::string& what) {
       << what << ": " << test::Describe(check.report);
 }
 
-TEST(Warnock, RandomOverlappingTrianglesEqualTheZBuffer) {
-  const DepthFormat formats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24,
-                                 DepthFormat::kU16};
-  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
-    const scene::Scene scene = test::RandomTriangles(seed, 40, 0.5);
+test::RandomSceneCase RandomCase() {
+  test::RandomSceneCase c;
+  c.name = "Warnock";
+  c.triangles = 40;
+  c.options = [](std::uint64_t seed) {
+    const DepthFormat formats[] = {DepthFormat::kF32Reversed, DepthFormat::kF32,
+                                   DepthFormat::kU24, DepthFormat::kU16};
     RenderOptions o = Warnock();
     o.samples = seed % 3 == 0 ? 4 : 1;
     o.depth = formats[seed % 4];
-    const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
-    ExpectIdentical(check, "seed " + std::to_string(seed));
-  }
+    return o;
+  };
+  c.expect = ExpectIdentical;
+  return c;
 }
+
+INSTANTIATE_TEST_SUITE_P(Warnock, RandomScenes, ::testing::Values(RandomCase()),
+                         test::RandomSceneName);
 
 TEST(Warnock, MeshesFromSeveralEyesEqualTheZBuffer) {
   std::mt19937_64 rng(5);
