@@ -125,10 +125,15 @@ def plot(cases, out_dir, text):
             ax.plot([p[0] for p in pts], [p[1] * scale for p in pts], marker="o", label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("triangles (soup, edge 0.02·(10⁶/n)^⅓, 512×512)")
+        ax.set_xlabel("triangles n (soup, edge 0.02·(10⁶/n)^(1/3), 512×512)")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
+    never = [m for m in methods(cases) if not series(cases, m, "ms")]
+    if never:
+        axes[0].text(0.98, 0.02, "not run at any size: " + ", ".join(never) +
+                     " (visibility.md says why)", transform=axes[0].transAxes, ha="right",
+                     fontsize=8)
     axes[0].set_title("time per frame")
     axes[1].set_title("memory")
     fig.text(0.01, 0.005, text, fontsize=7, alpha=0.7)
@@ -153,10 +158,16 @@ def page(context, machine, cases, text):
              f"Measured on {text}. The machine is shared: times carry noise, compare ratios.", "",
              "Scene family: n independent triangles (WORKLOADS.md's soup, seed 1) with centres "
              "uniform in [-1,1]³ and edge 0.02·(10⁶/n)^⅓, so that interpenetrations per "
-             "triangle are the same at every size (1M is `soup_1m`); canonical camera, "
-             "512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak resident "
+             "triangle are the same at every size (1M is `soup_1m`); the canonical camera at "
+             "aspect 1, 512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak resident "
              "set the frame adds over the process before it (Linux VmHWM after clear_refs); "
-             "memory the allocator kept from an earlier case is reused and not counted.", "",
+             "glibc's free memory is returned to the system first (malloc_trim), so reuse is "
+             "counted too. Up to 10k the frame's own buffers (512² samples, ≈ 5 MB each) "
+             "dominate, which flattens the memory exponents. The fastest repetition is shown "
+             "where several ran. A size is skipped, with the reason, when the extrapolation "
+             "from the method's two largest smaller sizes exceeds a limit: the run mode's CPU "
+             "time per frame (quick 20 s, default 120 s, full 900 s), 4 GB of memory, or "
+             "the painter's 2^28 pair tests (beyond which it stops with an Error).", "",
              "## Growth exponents", "",
              "Least squares of log(t) on log(n) over the sizes each method ran (t ∝ n^k), t the "
              "process's CPU time per frame (1 thread: the frame's work; wall time on a shared "
