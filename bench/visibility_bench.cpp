@@ -187,11 +187,17 @@ void ReportMethodCounters(benchmark::State& state, const Stats& stats) {
       }
     }
   }
-  const std::int64_t pieces = Count(stats, "painter.fragments") + Count(stats, "bsp.pieces");
+  // Pieces: painter fragments, BSP pieces, or hidden-line edge pieces (visible
+  // and hidden); pair tests: the painter's overlap tests or hidden-line's
+  // edge-against-triangle tests.
+  const std::int64_t pieces = Count(stats, "painter.fragments") + Count(stats, "bsp.pieces") +
+                              Count(stats, "hidden_line.pieces.visible") +
+                              Count(stats, "hidden_line.pieces.hidden");
   if (pieces > 0) state.counters["pieces"] = static_cast<double>(pieces);
   state.counters["splits"] =
       static_cast<double>(Count(stats, "painter.splits") + Count(stats, "bsp.splits"));
-  state.counters["pair_tests"] = static_cast<double>(Count(stats, "painter.tests"));
+  state.counters["pair_tests"] =
+      static_cast<double>(Count(stats, "painter.tests") + Count(stats, "hidden_line.tests"));
 }
 
 void BM_Visibility(benchmark::State& state, const MethodCase& m, std::int64_t n) {

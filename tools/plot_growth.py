@@ -21,6 +21,7 @@ import sys
 NAME = re.compile(r"BM_Visibility/([\w-]+)/triangles:(\d+)/threads:(\d+)")
 UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 CUTTING = ("painter", "bsp")  # the methods that cut triangles into pieces
+TESTING = ("painter", "hidden-line")  # the methods that count pair tests
 METHOD_ORDER = ["zbuffer", "zbuffer-reference", "painter", "bsp", "warnock", "hidden-line"]
 
 
@@ -197,13 +198,14 @@ def page(context, machine, cases, text):
                          num(peak / 1e6, 1) if peak is not None and peak >= 0 else "?",
                          num(c.get("pieces")),
                          num(c.get("splits")) if m in CUTTING else "—",
-                         num(c.get("pair_tests")) if m == "painter" else "—",
+                         num(c.get("pair_tests")) if m in TESTING else "—",
                          c.get("label", "")])
     lines += table(["method", "triangles", "CPU ms/frame", "wall ms", "peak MB", "pieces",
                     "splits", "pair tests", "label / skipped"], rows,
                    ["---", "---:", "---:", "---:", "---:", "---:", "---:", "---:", "---"])
-    lines += ["pieces: triangles after cuts (painter fragments, BSP pieces); splits: cuts "
-              "made; pair tests: the painter's overlap tests. Skipped cases were not run: the "
+    lines += ["pieces: triangles after cuts (painter fragments, BSP pieces), for "
+              "hidden-line the visible and hidden edge pieces; splits: cuts made; pair tests: "
+              "the painter's overlap tests, hidden-line's edge-against-triangle tests. Skipped cases were not run: the "
               "prediction from the method's smaller sizes, or the method itself, gave the "
               "reason shown.", ""]
     return lines
