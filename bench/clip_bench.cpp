@@ -1,6 +1,8 @@
 // Clipping benchmarks: the three segment clippers on one seeded random segment set
 // (segments/s, with trivial accept/reject rates and intersections per segment as
-// counters), Sutherland-Hodgman and Weiler-Atherton in polygons/s.
+// counters), Sutherland-Hodgman and Weiler-Atherton in polygons/s: both on one
+// seeded set of star polygons against an octagon window (with the set's trivial
+// accept/reject rates), and Weiler-Atherton's set operations on star pairs.
 #include <cmath>
 #include <random>
 #include <vector>
@@ -61,12 +63,14 @@ BENCHMARK(BM_Segment_CohenSutherland)->Arg(10)->Arg(50)->Arg(100);
 BENCHMARK(BM_Segment_LiangBarsky)->Arg(10)->Arg(50)->Arg(100);
 BENCHMARK(BM_Segment_NichollLeeNicholl)->Arg(10)->Arg(50)->Arg(100);
 
-// A star-shaped (concave) ring of `count` lattice vertices around `centre`.
-geo::Polygon::value_type Star(std::mt19937_64& rng, glm::dvec2 centre, int count) {
+// A star-shaped (concave) ring of `count` lattice vertices around `centre`,
+// at distances radius/2 … radius.
+geo::Polygon::value_type Star(std::mt19937_64& rng, glm::dvec2 centre, int count,
+                              double radius = 1e6) {
   geo::Polygon::value_type ring;
   for (int i = 0; i < count; ++i) {
     const double t = 2.0 * M_PI * (i + 0.5 * Uniform(rng, 0, 1)) / count;
-    const double r = Uniform(rng, 0.5, 1.0) * 1e6;
+    const double r = Uniform(rng, 0.5, 1.0) * radius;
     ring.push_back({std::llround(centre.x + r * std::cos(t)),
                     std::llround(centre.y + r * std::sin(t))});
   }
@@ -79,14 +83,70 @@ geo::Ring Real(const geo::Polygon::value_type& ring) {
   return out;
 }
 
-void BM_SutherlandHodgman(benchmark::State& state) {
-  std::mt19937_64 rng(6);
-  std::vector<geo::Ring> subjects;
-  for (int i = 0; i < 64; ++i) subjects.push_back(Real(Star(rng, {3e5, 2e5}, int(state.range(0)))));
-  geo::Ring clip;
-  for (int i = 0; i < 8; ++i) {
-    clip.push_back({7e5 * std::cos(M_PI * i / 4), 7e5 * std::sin(M_PI * i / 4)});
+// The polygon set both polygon clippers run on: 64 star subjects (radius
+// 1.5e5…3e5) with centres uniform in [-1.2e6, 1.2e6]², against the octagon of
+// radius 7e5 at the origin, so that some subjects lie inside the window, some
+// outside and the rest cross it. Lattice coordinates (Weiler-Atherton's input).
+struct PolygonSet {
+  std::vector<geo::Polygon::value_type> subjects;
+  geo::Polygon::value_type window;
+  double trivial_accept = 0, trivial_reject = 0;  // shares of the set
+};
+
+// Positive when p is left of the directed edge a → b.
+double Side(glm::i64vec2 a, glm::i64vec2 b, glm::i64vec2 p) {
+  return double(b.x - a.x) * double(p.y - a.y) - double(b.y - a.y) * double(p.x - a.x);
+}
+
+// The polygon analogues of Cohen-Sutherland's trivial cases against a convex
+// counter-clockwise window: accept when every vertex is inside every edge,
+// reject when every vertex is outside one edge (the edge separates them).
+void Classify(PolygonSet& set) {
+  const auto& w = set.window;
+  for (const auto& ring : set.subjects) {
+    bool inside = true, separated = false;
+    for (std::size_t e = 0; e < w.size(); ++e) {
+      const glm::i64vec2 a = w[e], b = w[(e + 1) % w.size()];
+      bool all_out = true;
+      for (const glm::i64vec2 v : ring) {
+        if (Side(a, b, v) < 0) inside = false;
+        if (Side(a, b, v) >= 0) all_out = false;
+      }
+      separated = separated || all_out;
+    }
+    set.trivial_accept += inside ? 1.0 : 0.0;
+    set.trivial_reject += separated ? 1.0 : 0.0;
   }
+  set.trivial_accept /= double(set.subjects.size());
+  set.trivial_reject /= double(set.subjects.size());
+}
+
+PolygonSet WindowSet(int vertices) {
+  std::mt19937_64 rng(6);
+  PolygonSet set;
+  for (int i = 0; i < 64; ++i) {
+    const glm::dvec2 centre(Uniform(rng, -1.2e6, 1.2e6), Uniform(rng, -1.2e6, 1.2e6));
+    set.subjects.push_back(Star(rng, centre, vertices, 3e5));
+  }
+  for (int i = 0; i < 8; ++i) {
+    set.window.push_back({std::llround(7e5 * std::cos(M_PI * i / 4)),
+                          std::llround(7e5 * std::sin(M_PI * i / 4))});
+  }
+  Classify(set);
+  return set;
+}
+
+void ReportTrivial(benchmark::State& state, const PolygonSet& set) {
+  state.SetItemsProcessed(state.iterations() * std::int64_t(set.subjects.size()));
+  state.counters["trivial_accept"] = set.trivial_accept;
+  state.counters["trivial_reject"] = set.trivial_reject;
+}
+
+void BM_SutherlandHodgman(benchmark::State& state) {
+  const PolygonSet set = WindowSet(int(state.range(0)));
+  std::vector<geo::Ring> subjects;
+  for (const auto& ring : set.subjects) subjects.push_back(Real(ring));
+  const geo::Ring clip = Real(set.window);
   const bool components = state.range(1) != 0;
   for (auto _ : state) {
     for (const geo::Ring& s : subjects) {
@@ -97,10 +157,25 @@ void BM_SutherlandHodgman(benchmark::State& state) {
       }
     }
   }
-  state.SetItemsProcessed(state.iterations() * std::int64_t(subjects.size()));
+  ReportTrivial(state, set);
   state.SetLabel(components ? "scalar, ghost edges removed" : "scalar, plain");
 }
 BENCHMARK(BM_SutherlandHodgman)->Args({16, 0})->Args({16, 1})->Args({64, 0})->Args({64, 1});
+
+// Weiler-Atherton intersection on Sutherland-Hodgman's set: the same polygons/s.
+void BM_WeilerAtherton_Window(benchmark::State& state) {
+  const PolygonSet set = WindowSet(int(state.range(0)));
+  const geo::Polygon window = {set.window};
+  for (auto _ : state) {
+    for (const auto& ring : set.subjects) {
+      benchmark::DoNotOptimize(
+          geo::ClipWeilerAtherton({ring}, window, geo::SetOperation::kIntersection));
+    }
+  }
+  ReportTrivial(state, set);
+  state.SetLabel("scalar, intersection with the window");
+}
+BENCHMARK(BM_WeilerAtherton_Window)->Arg(16)->Arg(64);
 
 void BM_WeilerAtherton(benchmark::State& state) {
   std::mt19937_64 rng(7);
