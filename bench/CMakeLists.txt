@@ -1,6 +1,6 @@
 # Google Benchmark binaries, one per module measured: bench/<module>_bench.cpp.
-# bench/detail/common.cpp (workload cache, run mode, Stats → counters) is
-# linked into every binary.
+# bench/detail/common.cpp (workload cache, run mode, Stats → counters, the
+# frame loop RunFrames, peak-RSS probes, Main) is linked into every binary.
 find_package(benchmark REQUIRED)
 add_library(tessera_bench_common STATIC ${CMAKE_CURRENT_SOURCE_DIR}/detail/common.cpp)
 target_include_directories(tessera_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
