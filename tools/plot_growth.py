@@ -160,9 +160,9 @@ def page(context, machine, cases, text):
              "Scene family: n independent triangles (WORKLOADS.md's soup, seed 1) with centres "
              "uniform in [-1,1]³ and edge 0.02·(10⁶/n)^⅓, so that interpenetrations per "
              "triangle are the same at every size (1M is `soup_1m`); the canonical camera at "
-             "aspect 1, 512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak resident "
-             "set the frame adds over the process before it (Linux VmHWM after clear_refs); "
-             "glibc's free memory is returned to the system first (malloc_trim), so reuse is "
+             "aspect 1, 512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak "
+             "resident set the frame adds over the process before it (Linux VmHWM after "
+             "clear_refs); glibc's free memory is returned to the system first (malloc_trim), so reuse is "
              "counted too. Up to 10k the frame's own buffers (512² samples, ≈ 5 MB each) "
              "dominate, which flattens the memory exponents. The fastest repetition is shown "
              "where several ran. A size is skipped, with the reason, when the extrapolation "
@@ -205,9 +205,9 @@ def page(context, machine, cases, text):
                    ["---", "---:", "---:", "---:", "---:", "---:", "---:", "---:", "---"])
     lines += ["pieces: triangles after cuts (painter fragments, BSP pieces), for "
               "hidden-line the visible and hidden edge pieces; splits: cuts made; pair tests: "
-              "the painter's overlap tests, hidden-line's edge-against-triangle tests. Skipped cases were not run: the "
-              "prediction from the method's smaller sizes, or the method itself, gave the "
-              "reason shown.", ""]
+              "the painter's overlap tests, hidden-line's edge-against-triangle tests. Skipped "
+              "cases were not run: the prediction from the method's smaller sizes, or the "
+              "method itself, gave the reason shown.", ""]
     return lines
 
 
