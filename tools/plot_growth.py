@@ -158,17 +158,17 @@ def page(context, machine, cases, text):
              "Plot: [visibility.png](visibility.png).", "",
              f"Measured on {text}. The machine is shared: times carry noise, compare ratios.", "",
              "Scene family: n independent triangles (WORKLOADS.md's soup, seed 1) with centres "
-             "uniform in [-1,1]³ and edge 0.02·(10⁶/n)^⅓, so that interpenetrations per "
-             "triangle are the same at every size (1M is `soup_1m`); the canonical camera at "
-             "aspect 1, 512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak "
-             "resident set the frame adds over the process before it (Linux VmHWM after "
-             "clear_refs); glibc's free memory is returned to the system first (malloc_trim), "
-             "so reuse is counted too. Up to 10k the frame's own buffers (512² samples, "
-             "≈ 5 MB each) dominate, which flattens the memory exponents. The fastest "
-             "repetition is shown where several ran. A size is skipped, with the reason, when the extrapolation "
-             "from the method's two largest smaller sizes exceeds a limit: the run mode's CPU "
-             "time per frame (quick 20 s, default 120 s, full 900 s), 4 GB of memory, or "
-             "the painter's 2^28 pair tests (beyond which it stops with an Error).", "",
+             "uniform in [-1,1]³ and edge 0.02·(10⁶/n)^⅓, so that interpenetrations per triangle "
+             "are the same at every size (1M is `soup_1m`); the canonical camera at aspect 1, "
+             "512×512, 1 sample, f32-reversed depth, 1 thread. Memory is the peak resident set the"
+             " frame adds over the process before it (Linux VmHWM after clear_refs); glibc's free "
+             "memory is returned to the system first (malloc_trim), so reuse is counted too. Up to"
+             " 10k the frame's own buffers (512² samples, ≈ 5 MB each) dominate, which flattens "
+             "the memory exponents. The fastest repetition is shown where several ran. A size is "
+             "skipped, with the reason, when the extrapolation from the method's two largest "
+             "smaller sizes exceeds a limit: the run mode's CPU time per frame (quick 20 s, "
+             "default 120 s, full 900 s), 4 GB of memory, or the painter's 2^28 pair tests (beyond"
+             " which it stops with an Error).", "",
              "## Growth exponents", "",
              "Least squares of log(t) on log(n) over the sizes each method ran (t ∝ n^k), t the "
              "process's CPU time per frame (1 thread: the frame's work; wall time on a shared "
