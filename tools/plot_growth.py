@@ -103,7 +103,7 @@ def caption(context, machine, cases):
     return (f"{machine.get('cpu', context.get('host_name', '?'))}, "
             f"{machine.get('cores', context.get('num_cpus', '?'))} cores, labels "
             f"{', '.join(isas) or '?'}, 1 thread, {context.get('date', '?')}; "
-            f"load average {load_text} (1, 5, 15 min)")
+            f"load average {load_text} (1, 5, 15 min, when the binary started)")
 
 
 def plot(cases, out_dir, text):
