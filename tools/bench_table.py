@@ -260,21 +260,36 @@ def matrix_section(data):
     return out + table(head, rows, ["---"] * 4 + ["---:"] * (len(head) - 4))
 
 
-def plain_section(data, name):
+def plain_section(data, name, rates=()):
+    """One row per benchmark of binary `name`, with the named rate counters
+    (fractions of the benchmark's items) as percentages where a run has them."""
     runs = data.runs.get(name)
     if not runs:
         return []
+
+    def rate(b, key):
+        return "–" if b.get(key) is None else f"{100 * b[key]:.1f} %"
+
     rows = [[b["run_name"], b.get("label", ""), f"{bd.ms(b):.3f}",
-             f"{b.get('items_per_second', 0) / 1e6:.2f}"] for b in runs]
+             f"{b.get('items_per_second', 0) / 1e6:.2f}"] + [rate(b, k) for k in rates]
+            for b in runs]
+    head = ["benchmark", "label", "ms", "M items/s"] + [k.replace("_", " ") for k in rates]
     return ([f"## {name}", ""] +
-            table(["benchmark", "label", "ms", "M items/s"], rows, ["---", "---", "---:", "---:"]))
+            table(head, rows, ["---", "---"] + ["---:"] * (len(head) - 2)))
 
 
 PLOTS = [("peers.png", "frame time against peers"),
          ("stages.png", "time per stage per mode"),
          ("cull_speedup.png", "speed-up of each cull set per workload"),
          ("fillrate.png", "fill rate"),
-         ("scaling.png", "thread scaling and tile size")]
+         ("scaling.png", "thread scaling and tile size"),
+         ("visibility.png", "growth of each visibility method with the triangle count"),
+         ("abuffer.png", "A-buffer, MSAA and supersampling: error against time")]
+
+# Pages other scripts generate from the same run (tools/plot_growth.py,
+# tools/plot_abuffer.py), linked when present.
+PAGES = [("visibility.md", "visibility methods against the triangle count"),
+         ("abuffer.md", "A-buffer vs MSAA vs supersampled z-buffer")]
 
 
 def page(data, out_dir):
@@ -286,9 +301,12 @@ def page(data, out_dir):
     plots = [f"[{t}]({p})" for p, t in PLOTS if os.path.exists(os.path.join(out_dir, p))]
     if plots:
         lines += ["Plots: " + ", ".join(plots) + ".", ""]
+    pages = [f"[{t}]({p})" for p, t in PAGES if os.path.exists(os.path.join(out_dir, p))]
+    if pages:
+        lines += ["More tables: " + ", ".join(pages) + ".", ""]
     lines += targets_section(data) + peers_section(data) + fillrate_section(data)
     lines += scaling_section(data) + memory_section(data) + matrix_section(data)
-    lines += plain_section(data, "clip_bench") + plain_section(data, "visibility_bench")
+    lines += plain_section(data, "clip_bench", ("trivial_accept", "trivial_reject"))
     return lines
 
 
