@@ -8,6 +8,8 @@
 // run, fragment insertions per second; label = SIMD target.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -102,6 +104,76 @@ Image Downsample(const Image& big, int kx, int ky) {
   return out;
 }
 
+// Error against the Embree all-hits truth is measured on the same workload
+// at a quarter of the width and height (1/16 of the 1080p pixels, the same
+// camera): tracing every layer of 64 samples per pixel at 1080p would take
+// longer than the whole benchmark.
+constexpr int kErrorWidth = kWidth / 4;
+constexpr int kErrorHeight = kHeight / 4;
+
+struct ErrorCounters {
+  double coverage = 0.0;    ///< fraction of samples whose surface list / front surface differs
+  double colour_rms = 0.0;  ///< over the pixels' RGB channels
+  double colour_max = 0.0;
+};
+
+void ImageError(const Image& a, const Image& b, ErrorCounters& e) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const double d = std::abs(double(a.pixels[i][c]) - double(b.pixels[i][c]));
+      sum += d * d;
+      e.colour_max = std::max(e.colour_max, d);
+    }
+  }
+  e.colour_rms = a.pixels.empty() ? 0.0 : std::sqrt(sum / (3.0 * a.pixels.size()));
+}
+
+// Samples whose front surface (mesh, primitive) differs, as a fraction.
+double FrontSurfaceError(const VisibilityBuffer& a, const VisibilityBuffer& b) {
+  std::int64_t differ = 0;
+  for (std::size_t i = 0; i < a.mesh_id.size(); ++i) {
+    differ += a.mesh_id[i] != b.mesh_id[i] || a.prim_id[i] != b.prim_id[i];
+  }
+  return a.mesh_id.empty() ? 0.0 : static_cast<double>(differ) / a.mesh_id.size();
+}
+
+// The method's frame on the error-size scene against the truth composite at
+// the same sample positions: the pattern's for the A-buffer and MSAA (the
+// A-buffer's verification traces those), the kx × ky grid's pixel centres for
+// supersampling (the truth of a 1-sample frame of the large image, box
+// filtered as the frame is).
+ErrorCounters MeasureError(Kind kind, const scene::Scene& base, int samples, int kx, int ky,
+                           int budget) {
+  scene::Scene s = base;
+  s.width = kErrorWidth * kx;
+  s.height = kErrorHeight * ky;
+  RenderOptions options;
+  options.method = Method::kABuffer;
+  options.samples = kind == Kind::kSupersample ? 1 : samples;
+  options.abuffer_budget = budget;
+  const shade::Shading flat = shade::Shading::kFlat;
+  const api::Verification v = api::VerifyABuffer(s, options, flat);
+  ErrorCounters e;
+  if (kind == Kind::kABuffer) {
+    const compare::Report& r = v.abuffer->report.coverage;
+    e.coverage = r.samples ? 1.0 - static_cast<double>(r.agree) / r.samples : 0.0;
+    ImageError(v.abuffer->abuffer_image, v.abuffer->truth_image, e);
+    return e;
+  }
+  options.method = Method::kZBuffer;
+  const api::Frame z = api::Renderer(options).Render(s);
+  e.coverage = FrontSurfaceError(z.visibility, v.truth.visibility);
+  Image image = shade::Shade(z.visibility, s, flat);
+  Image truth = v.abuffer->truth_image;
+  if (kx * ky > 1) {
+    image = Downsample(image, kx, ky);
+    truth = Downsample(truth, kx, ky);
+  }
+  ImageError(image, truth, e);
+  return e;
+}
+
 void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, int samples) {
   scene::Scene s = Workload(name);
   int kx = 1, ky = 1;
@@ -162,6 +234,10 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     state.counters["bytes_per_pixel_worst"] = z_bytes / pixels;
   }
   state.counters["threads"] = static_cast<double>(frame.stats.counts["threads"]);
+  const ErrorCounters error = MeasureError(kind, s, samples, kx, ky, options.abuffer_budget);
+  state.counters["coverage_error"] = error.coverage;
+  state.counters["colour_rms"] = error.colour_rms;
+  state.counters["colour_max"] = error.colour_max;
   state.SetLabel(frame.stats.info["isa"]);
 }
 

@@ -34,10 +34,12 @@ struct CommonArgs {
   std::string stats_path;
   std::string shading;  ///< empty: the scene file's "shading", else flat
   bool quiet = false;
-  std::string method = "zbuffer";
-  int samples = 1;
+  // Unset: the scene file's "method", "samples", "abuffer_budget", else
+  // zbuffer, 1 and RenderOptions' budget.
+  std::optional<std::string> method;
+  std::optional<int> samples;
   bool no_depth_test = false;
-  int abuffer_budget = 8;
+  std::optional<int> abuffer_budget;
 };
 
 struct RenderArgs {
@@ -61,7 +63,9 @@ struct ViewArgs {
 };
 
 /// The common options as RenderOptions; throws Error naming the bad flag.
-RenderOptions ParseOptions(const CommonArgs& a);
+/// Flags that are not given take the scene file's "method", "samples" and
+/// "abuffer_budget" when `s` is given (the loaded scene), else the defaults.
+RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s = nullptr);
 /// --shading when given, else the scene file's "shading", else flat. Called
 /// once before loading (scene null) so a bad option fails before any work.
 shade::Shading ParseShadingArg(const std::string& text, const scene::Scene* s = nullptr);

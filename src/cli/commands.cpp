@@ -33,7 +33,7 @@ class Progress {
 
 }  // namespace
 
-RenderOptions ParseOptions(const CommonArgs& a) {
+RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
   RenderOptions o;
   if (a.engine != "default") {
     const auto engine = ParseEngine(a.engine);
@@ -67,19 +67,33 @@ RenderOptions ParseOptions(const CommonArgs& a) {
   if (a.tile_px < 8 || a.tile_px > 1024) Fail("--tile", "must be within 8..1024 pixels");
   o.tile_px = a.tile_px;
   o.robust_truth = !a.no_robust;
-  const auto method = ParseMethod(a.method);
-  if (!method) {
-    Fail("--method", "'" + a.method +
-                         "' is not zbuffer, abuffer, painter, bsp, warnock or hidden-line");
+  if (a.method) {
+    const auto method = ParseMethod(*a.method);
+    if (!method) {
+      Fail("--method", "'" + *a.method +
+                           "' is not zbuffer, abuffer, painter, bsp, warnock or hidden-line");
+    }
+    o.method = *method;
+  } else if (s != nullptr && s->method) {
+    o.method = *s->method;
   }
-  o.method = *method;
-  if (!SamplePattern::Standard(a.samples)) {
-    Fail("--samples", std::to_string(a.samples) + " is not one of 1, 2, 4, 8, 16, 32, 64");
+  if (a.samples && !SamplePattern::Standard(*a.samples)) {
+    Fail("--samples", std::to_string(*a.samples) + " is not one of 1, 2, 4, 8, 16, 32, 64");
   }
-  o.samples = a.samples;
+  if (a.samples) {
+    o.samples = *a.samples;
+  } else if (s != nullptr && s->samples) {
+    o.samples = *s->samples;
+  }
   o.depth_test = !a.no_depth_test;
-  if (a.abuffer_budget < 1) Fail("--abuffer-budget", "must be at least 1 fragment per pixel");
-  o.abuffer_budget = a.abuffer_budget;
+  if (a.abuffer_budget && (*a.abuffer_budget < 1 || *a.abuffer_budget > 1024)) {
+    Fail("--abuffer-budget", "must be 1..1024 fragments per pixel");
+  }
+  if (a.abuffer_budget) {
+    o.abuffer_budget = *a.abuffer_budget;
+  } else if (s != nullptr && s->abuffer_budget) {
+    o.abuffer_budget = *s->abuffer_budget;
+  }
   return o;
 }
 
@@ -202,10 +216,11 @@ namespace {
 /// render and truth differ only in which visibility they compute.
 int RunImageCommand(const RenderArgs& args, bool ray_cast) {
   const Progress progress(args.common.quiet);
-  const RenderOptions options = ParseOptions(args.common);
+  ParseOptions(args.common);  // bad flags fail before the scene loads
   ParseShadingArg(args.common.shading);
   Stats load_stats;
   const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  const RenderOptions options = ParseOptions(args.common, &s);
   const shade::Shading shading = ParseShadingArg(args.common.shading, &s);
   progress.Say(std::string(ray_cast ? "ray casting " : "rendering ") + args.common.scene_path +
                " (" + Describe(s, options) + ")");
@@ -245,11 +260,12 @@ int RunTruth(const RenderArgs& args) { return RunImageCommand(args, true); }
 
 int RunVerify(const VerifyArgs& args) {
   const Progress progress(args.common.quiet);
-  const RenderOptions options = ParseOptions(args.common);
+  ParseOptions(args.common);  // bad flags fail before the scene loads
   ParseShadingArg(args.common.shading);
   if (args.max_unexplained < 0) Fail("--max-unexplained", "must be 0 or more");
   Stats load_stats;
   const scene::Scene s = LoadWithOverrides(args.common, load_stats);
+  const RenderOptions options = ParseOptions(args.common, &s);
   const shade::Shading shading = ParseShadingArg(args.common.shading, &s);
   progress.Say("verifying " + args.common.scene_path + " (" + Describe(s, options) + ")");
   const api::Verification v = options.method == Method::kABuffer

@@ -39,16 +39,17 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
                  "Image shading: none, ambient, flat, gouraud, phong (default: the scene "
                  "file's \"shading\", else flat)");
   cmd.add_option("--method", a.method,
-                 "Visibility method: zbuffer, abuffer, painter, bsp, warnock, hidden-line")
-      ->capture_default_str();
+                 "Visibility method: zbuffer, abuffer, painter, bsp, warnock, hidden-line "
+                 "(default: the scene file's \"method\", else zbuffer)");
   cmd.add_option("--samples", a.samples,
-                 "Samples per pixel (A-buffer: coverage bits): 1, 2, 4, 8, 16, 32, 64")
-      ->capture_default_str();
+                 "Samples per pixel (A-buffer: coverage bits): 1, 2, 4, 8, 16, 32, 64 "
+                 "(default: the scene file's \"samples\", else 1)");
   cmd.add_flag("--no-depth-test", a.no_depth_test,
                "Disable the depth test: later triangles overwrite earlier ones");
   cmd.add_option("--abuffer-budget", a.abuffer_budget,
-                 "A-buffer fragment pool per tile, in fragments per pixel")
-      ->capture_default_str();
+                 "A-buffer fragment pool per tile, in fragments per pixel (default: the "
+                 "scene file's \"abuffer_budget\", else " +
+                     std::to_string(tessera::RenderOptions{}.abuffer_budget) + ")");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only errors");
 }
 

@@ -8,7 +8,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -27,8 +30,37 @@ namespace {
 
 using namespace detail;  // NOLINT: this file composes the detail stages
 
-// Triangles per setup task and bin list, as in the tiled engine.
-constexpr std::size_t kChunkTriangles = 4096;
+// Triangles per setup task and bin list. Larger than the tiled engine's
+// 4096: every set-up triangle is kept for the whole frame, so each chunk's
+// array is fresh memory, and a chunk of ~300 B × 32768 ≈ 10 MB spans whole
+// 2 MiB pages that can be backed by huge pages (AdviseHugePages). A frame of
+// 1M triangles still has ~30 chunks for the setup tasks.
+constexpr std::size_t kChunkTriangles = 32768;
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
+// Asks the kernel to back the whole 2 MiB pages inside [data, data + bytes)
+// with transparent huge pages before they are first touched: fresh arrays of
+// a frame (set-up triangles, the fragment lists) otherwise cost one page
+// fault per 4 KiB, which measured as much time as the setup itself. Only
+// advice: the result does not depend on whether the kernel follows it.
+void AdviseHugePages(const void* data, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t first = (begin + kHugePage - 1) / kHugePage * kHugePage;
+  const std::uintptr_t last = (begin + bytes) / kHugePage * kHugePage;
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+// Reserves `n` elements of fresh memory, advised for huge pages.
+template <typename T>
+void ReserveHuge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  AdviseHugePages(v.data(), v.capacity() * sizeof(T));
+}
 
 struct Chunk {
   std::uint32_t instance = 0;
@@ -115,6 +147,9 @@ void SetupAndBin(ABufferFrame& f, Stats& stats) {
       try {
         const SetupSource source{f.meshes[c.instance], &vertices[c.instance], c.begin, c.end,
                                  &f.where[c.instance]};
+        // One piece per triangle is the common case; clipped triangles that
+        // split into more grow the array once.
+        ReserveHuge(c.batch.triangles, c.end - c.begin);
         SetupTriangles(f.setup, source, c.batch);
       } catch (...) {
         c.error = std::current_exception();
@@ -174,6 +209,8 @@ void Gather(std::vector<ABufferTileResult>& results, FragmentBuffer& out, Stats&
     worst = std::max(worst, out.first[p + 1]);
     out.first[p + 1] += out.first[p];
   }
+  out.fragments.clear();
+  ReserveHuge(out.fragments, out.first[pixels]);
   out.fragments.resize(out.first[pixels]);
   tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t t) {
     const ABufferTileResult& r = results[t];
@@ -246,6 +283,10 @@ void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
   ABufferContext context;
   context.sample = &f.sample;
   context.kernel = ChooseMaskKernel(tile_kernel.target, SceneWhere(scene));
+  context.depth = ChooseDepthKernel(tile_kernel.target, SceneWhere(scene));
+  SampleOffsets offsets;
+  FillSampleOffsets(f.sample, offsets);
+  context.offsets = &offsets;
   context.budget = options.abuffer_budget;
   context.opaque = targets.opaque;
   FragmentBuffer& out = *targets.fragments;

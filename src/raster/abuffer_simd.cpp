@@ -8,6 +8,9 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <bit>
+#include <cmath>
+
 #include "raster/detail/abuffer.h"
 #include "raster/detail/fixed.h"
 
@@ -51,6 +54,57 @@ void CoverageMaskRowSimd(const MaskRow& row, std::uint64_t* masks) {
   }
 }
 
+using DD = hn::ScalableTag<double>;
+using DF = hn::Rebind<float, DD>;
+using DU = hn::Rebind<std::uint32_t, DD>;
+
+// The float depths of lanes k .. k + lanes of the pixel (DepthPixel's
+// formula; std::clamp's comparisons, so that even a NaN passes alike).
+HWY_INLINE hn::Vec<DF> LaneDepths(const DepthPixel& p, std::size_t k) {
+  const DD dd;
+  const DF df;
+  const DepthPlane& plane = *p.plane;
+  const auto x = hn::Add(hn::Set(dd, static_cast<double>(p.px)), hn::LoadU(dd, p.offsets->x.data() + k));
+  const auto y = hn::Add(hn::Set(dd, static_cast<double>(p.py)), hn::LoadU(dd, p.offsets->y.data() + k));
+  const auto gx = hn::Mul(hn::Sub(x, hn::Set(dd, plane.x0)), hn::Set(dd, plane.ddx));
+  const auto gy = hn::Mul(hn::Sub(y, hn::Set(dd, plane.y0)), hn::Set(dd, plane.ddy));
+  auto d = hn::Add(hn::Set(dd, plane.d0), hn::Add(gx, gy));
+  const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
+  return hn::DemoteTo(df, d);
+}
+
+void DepthTestSimd(const DepthPixel& p, float* depth, std::uint32_t* owner) {
+  const DD dd;
+  const DF df;
+  const DU du;
+  const std::size_t lanes = hn::Lanes(dd);
+  const std::size_t samples = static_cast<std::size_t>(p.offsets->samples);
+  const std::uint64_t lane_bits = lanes >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << lanes) - 1;
+  const auto id = hn::Set(du, p.id);
+  for (std::size_t k = 0; k < samples; k += lanes) {
+    // At most 8 lanes: one byte of the mask holds them.
+    const std::uint8_t bits = static_cast<std::uint8_t>((p.mask >> k) & lane_bits);
+    if (bits == 0) continue;
+    const auto covered = hn::LoadMaskBits(df, &bits);
+    const auto d = LaneDepths(p, k);
+    const auto stored = hn::LoadU(df, depth + k);
+    const auto closer = p.reversed ? hn::Gt(d, stored) : hn::Lt(d, stored);
+    const auto pass = hn::And(covered, closer);
+    hn::StoreU(hn::IfThenElse(pass, d, stored), df, depth + k);
+    hn::StoreU(hn::IfThenElse(hn::RebindMask(du, pass), id, hn::LoadU(du, owner + k)), du,
+               owner + k);
+  }
+}
+
+void DepthsSimd(const DepthPixel& p, float* out) {
+  const DD dd;
+  const DF df;
+  const std::size_t lanes = hn::Lanes(dd);
+  const std::size_t samples = static_cast<std::size_t>(p.offsets->samples);
+  for (std::size_t k = 0; k < samples; k += lanes) hn::StoreU(LaneDepths(p, k), df, out + k);
+}
+
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -62,6 +116,8 @@ namespace tessera::raster::detail {
 
 HWY_EXPORT(CoverageMaskRowSimd);
 HWY_EXPORT(MaskCompiledTarget);
+HWY_EXPORT(DepthTestSimd);
+HWY_EXPORT(DepthsSimd);
 
 namespace {
 
@@ -84,6 +140,42 @@ MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
                     hwy::TargetName(target));
   }
   return MaskKernel{HWY_DISPATCH_TABLE(CoverageMaskRowSimd)[index], hwy::TargetName(target)};
+}
+
+DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
+  const std::size_t index = MaskTableIndex(target);
+  if (HWY_DISPATCH_TABLE(DepthTestSimd)[index] == nullptr ||
+      HWY_DISPATCH_TABLE(MaskCompiledTarget)[index]() != target) {
+    Fail(where, std::string("the A-buffer depth kernel has no code for SIMD target ") +
+                    hwy::TargetName(target));
+  }
+  return DepthKernel{HWY_DISPATCH_TABLE(DepthTestSimd)[index],
+                     HWY_DISPATCH_TABLE(DepthsSimd)[index]};
+}
+
+void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {
+  const double unit = std::ldexp(1.0, -context.subpixel_bits);
+  offsets.samples = static_cast<int>(context.sample_x->size());
+  offsets.x.fill(0.0);
+  offsets.y.fill(0.0);
+  for (int s = 0; s < offsets.samples; ++s) {
+    offsets.x[s] = static_cast<double>((*context.sample_x)[s]) * unit;
+    offsets.y[s] = static_cast<double>((*context.sample_y)[s]) * unit;
+  }
+}
+
+void DepthTestReference(const RasterTriangle& t, const SampleContext& context,
+                        const DepthPixel& pixel, float* depth, std::uint32_t* owner) {
+  const int bits = context.subpixel_bits;
+  for (std::uint64_t m = pixel.mask; m != 0; m &= m - 1) {
+    const int s = std::countr_zero(m);
+    const std::int64_t sx = SampleToFixed(pixel.px, (*context.sample_x)[s], bits);
+    const std::int64_t sy = SampleToFixed(pixel.py, (*context.sample_y)[s], bits);
+    const float d = SampleDepth(t, sx, sy, bits, context.format);
+    if (!Closer(context.format, d, depth[s])) continue;
+    depth[s] = d;
+    owner[s] = pixel.id;
+  }
 }
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table) {

@@ -86,10 +86,22 @@ class TileRun {
         tile_(tile),
         samples_(static_cast<int>(sc_.sample_x->size())),
         unit_(std::ldexp(1.0, -sc_.subpixel_bits)),
-        float_depth_(sc_.format == DepthFormat::kF32 || sc_.format == DepthFormat::kF32Reversed) {}
+        float_depth_(sc_.format == DepthFormat::kF32 || sc_.format == DepthFormat::kF32Reversed),
+        reversed_(sc_.format == DepthFormat::kF32Reversed) {}
 
   void Opaque(std::uint32_t i) {
     const RasterTriangle& t = *tris_[i].triangle;
+    if (float_depth_) {
+      DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
+      ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
+        const std::size_t base = SampleBase(px, py);
+        pixel.px = px;
+        pixel.py = py;
+        pixel.mask = mask;
+        c_.depth.test(pixel, s_.depth.data() + base, s_.owner.data() + base);
+      });
+      return;
+    }
     ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
       const std::size_t base = SampleBase(px, py);
       for (std::uint64_t m = mask; m != 0; m &= m - 1) {
@@ -106,8 +118,15 @@ class TileRun {
   void Transparent(std::uint32_t i, ListCounts& counts) {
     const ABufferTriangle& tri = tris_[i];
     const RasterTriangle& t = *tri.triangle;
+    DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
     ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
       const std::size_t base = SampleBase(px, py);
+      if (float_depth_) {
+        pixel.px = px;
+        pixel.py = py;
+        pixel.mask = mask;
+        c_.depth.depths(pixel, s_.lane_depths.data());
+      }
       Fragment f;
       f.mesh_id = tri.mesh_id;
       f.prim_id = t.prim;
@@ -115,7 +134,7 @@ class TileRun {
       for (std::uint64_t m = mask; m != 0; m &= m - 1) {
         const int s = std::countr_zero(m);
         const SamplePoint p = PointOf(sc_, px, py, s);
-        const float d = Depth(t, p);
+        const float d = float_depth_ ? s_.lane_depths[s] : Depth(t, p);
         if (!InFront(d, tri, base + s)) continue;
         if (f.coverage == 0) {
           const glm::dvec3 b = BaryAt(t, p);
@@ -218,13 +237,15 @@ class TileRun {
   int samples_;
   double unit_;       // pixels per sub-pixel unit
   bool float_depth_;  // f32 formats store the float of d, no quantization
+  bool reversed_;
 };
 
 void PrepareScratch(const ABufferContext& context, const TileRect& tile, ABufferScratch& s) {
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   const std::size_t samples = pixels * context.sample->sample_x->size();
-  s.depth.assign(samples, ClearDepth(context.sample->format));
-  s.owner.assign(samples, kNoHit);
+  s.depth.assign(samples + kDepthLanePad, ClearDepth(context.sample->format));
+  s.owner.assign(samples + kDepthLanePad, kNoHit);
+  s.lane_depths.resize(MaskTable::kPadded);
   const std::size_t slots = static_cast<std::size_t>(context.budget) + 1;
   if (s.pool.size() < pixels * slots) s.pool.resize(pixels * slots);
   s.lists.assign(pixels, PixelList{});
@@ -249,7 +270,7 @@ void RasterizeABufferTile(const ABufferContext& context,
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.assign(pixels, 0);
   result.approximated.assign(pixels, 0);
-  result.fragments.clear();
+  std::size_t total = 0;
   for (int py = tile.y0; py <= tile.y1; ++py) {
     for (int px = tile.x0; px <= tile.x1; ++px) {
       run.OpaqueFragments(px, py, result.list_counts);
@@ -257,8 +278,15 @@ void RasterizeABufferTile(const ABufferContext& context,
       const std::size_t p = static_cast<std::size_t>(py - tile.y0) * tile.width() + (px - tile.x0);
       result.counts[p] = static_cast<std::uint32_t>(list.count);
       result.approximated[p] = list.approximated ? 1 : 0;
-      result.fragments.insert(result.fragments.end(), list.slots, list.slots + list.count);
+      total += static_cast<std::size_t>(list.count);
     }
+  }
+  // Sized once: the result outlives the tile, so each is fresh memory.
+  result.fragments.clear();
+  result.fragments.reserve(total);
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const PixelList& list = scratch.lists[p];
+    result.fragments.insert(result.fragments.end(), list.slots, list.slots + list.count);
   }
   result.pool_bytes = scratch.pool.size() * sizeof(Fragment) +
                       scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,10 @@ struct Scene {
   std::vector<Light> lights{DefaultLight()};  ///< "lights"; [] leaves only ambient
   glm::dvec3 ambient{0.15, 0.15, 0.15};       ///< Ia of the lit models ("ambient")
   std::string shading;              ///< "shading" of the file; empty when not given
+  // Rendering defaults of the file; command-line flags override them.
+  std::optional<Method> method;        ///< "method"
+  std::optional<int> samples;          ///< "samples": 1, 2, 4, 8, 16, 32 or 64
+  std::optional<int> abuffer_budget;   ///< "abuffer_budget": 1..1024 fragments per pixel
 };
 
 // --- camera ------------------------------------------------------------------

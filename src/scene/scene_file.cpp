@@ -22,7 +22,8 @@ namespace {
 using Json = nlohmann::json;
 using Keys = std::vector<std::string>;
 
-const Keys kTopKeys = {"camera", "image", "meshes", "lights", "ambient", "shading"};
+const Keys kTopKeys = {"camera", "image",   "meshes",  "lights",
+                       "ambient", "shading", "method", "samples", "abuffer_budget"};
 const Keys kCameraKeys = {"eye", "target", "up", "fov_y_deg", "near", "far"};
 const Keys kImageKeys = {"width", "height"};
 const Keys kMeshKeys = {"file", "generate", "matrix", "material"};
@@ -32,6 +33,10 @@ const Keys kLightKeys = {"type", "space", "direction", "position", "color", "int
 // The names shade::ParseShading accepts; shade/ sits above scene/, so the list
 // is repeated here and a shade test checks that the two agree.
 const Keys kShadingNames = {"none", "ambient", "flat", "gouraud", "phong"};
+// The names core's ParseMethod accepts, for the message.
+const Keys kMethodNames = {"zbuffer", "abuffer", "painter", "bsp", "warnock", "hidden-line"};
+// The A-buffer's budget range (raster's RasterizeABuffer validates the same).
+constexpr std::int64_t kMaxABufferBudget = 1024;
 
 std::string Join(const Keys& keys) {
   std::string out;
@@ -199,6 +204,29 @@ class SceneParser {
     if (root.contains("shading")) scene.shading = Choice(root["shading"], "shading", kShadingNames);
   }
 
+  // "method", "samples", "abuffer_budget": rendering defaults that the
+  // command line overrides (docs/scene-format.md).
+  void ParseRendering(const Json& root, Scene& scene) const {
+    if (root.contains("method")) {
+      scene.method = ParseMethod(Choice(root["method"], "method", kMethodNames));
+    }
+    if (root.contains("samples")) {
+      const std::int64_t n = Integer(root["samples"], "samples");
+      if (n < 1 || n > 64 || !SamplePattern::Standard(static_cast<int>(n))) {
+        Error("samples is " + std::to_string(n) + "; use 1, 2, 4, 8, 16, 32 or 64");
+      }
+      scene.samples = static_cast<int>(n);
+    }
+    if (root.contains("abuffer_budget")) {
+      const std::int64_t n = Integer(root["abuffer_budget"], "abuffer_budget");
+      if (n < 1 || n > kMaxABufferBudget) {
+        Error("abuffer_budget is " + std::to_string(n) + "; use 1.." +
+              std::to_string(kMaxABufferBudget) + " fragments per pixel");
+      }
+      scene.abuffer_budget = static_cast<int>(n);
+    }
+  }
+
   GenerateSpec ParseGenerate(const Json& j, const std::string& path) const {
     CheckObject(j, path, kGenerateKeys);
     GenerateSpec spec;
@@ -284,6 +312,7 @@ class SceneParser {
     }
     ValidateCamera(scene.camera, scene.width, scene.height, where_);
     ParseLighting(root, scene);
+    ParseRendering(root, scene);
     if (!root.contains("meshes")) Error("missing required key 'meshes'");
     ParseMeshes(root["meshes"], scene);
     stats_.Add("load.meshes", static_cast<std::int64_t>(scene.meshes.size()));

@@ -42,8 +42,8 @@ std::string ReadAll(const fs::path& p) {
 
 TEST_F(ABufferCli, RendersEveryCoverageBitCountWithStatsAndChannels) {
   for (int n : {1, 8, 16, 32, 64}) {
-    const std::string exr = "a" + std::to_string(n) + ".exr";
-    const fs::path stats = dir_ / ("s" + std::to_string(n) + ".json");
+    const std::string exr = std::string("a") += std::to_string(n) + ".exr";
+    const fs::path stats = dir_ / (std::string("s") += std::to_string(n) + ".json");
     const auto r = tessera::testing::RunProgram(
         Render("--method abuffer --abuffer-budget 32 --samples " + std::to_string(n) +
                    " --stats " + stats.string(),
@@ -78,6 +78,45 @@ TEST_F(ABufferCli, SameCommandTwiceWritesIdenticalBytesAndBadCountsFail) {
     EXPECT_NE(r.exit_code, 0) << bad;
     EXPECT_FALSE(fs::exists(dir_ / "c.png")) << bad;
   }
+}
+
+TEST_F(ABufferCli, SceneFileMethodAndSamplesApplyUnlessFlagsOverride) {
+  const fs::path keyed = dir_ / "keyed.json";
+  const std::string text = ReadAll(scene_);
+  std::ofstream(keyed) << "{" << R"("method": "abuffer", "samples": 16, "abuffer_budget": 24, )"
+                       << text.substr(1);
+  const auto run = [&](const std::string& flags) {
+    const fs::path stats = dir_ / "k.json";
+    std::string command = "render ";
+    for (const std::string& part : {keyed.string(), std::string(" -q "), flags,
+                                    std::string(" --stats "), stats.string(),
+                                    std::string(" -o "), (dir_ / "k.png").string()}) {
+      command += part;
+    }
+    const auto r = tessera::testing::RunProgram(command);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return nlohmann::json::parse(ReadAll(stats));
+  };
+  const nlohmann::json from_file = run("");
+  EXPECT_EQ(from_file["engine"], "abuffer");
+  EXPECT_EQ(from_file["options"]["method"], "abuffer");
+  EXPECT_EQ(from_file["options"]["samples"], 16);
+  EXPECT_EQ(from_file["options"]["abuffer_budget"], 24);
+  const nlohmann::json flags = run("--method zbuffer --samples 4 --abuffer-budget 9");
+  EXPECT_EQ(flags["options"]["method"], "zbuffer");
+  EXPECT_EQ(flags["options"]["samples"], 4);
+  EXPECT_EQ(flags["options"]["abuffer_budget"], 9);
+  // A bad value in the file fails naming the file and the key.
+  std::ofstream(keyed) << "{" << R"("samples": 12, )" << text.substr(1);
+  std::string command = "render ";
+  command += keyed.string();
+  command += " -q -o ";
+  command += (dir_ / "bad.png").string();
+  const auto r = tessera::testing::RunProgram(command);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("keyed.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("samples is 12"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "bad.png"));
 }
 
 }  // namespace

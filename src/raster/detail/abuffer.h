@@ -55,6 +55,54 @@ struct MaskKernel {
 /// `where` when the build has no code for it.
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where);
 
+/// The sample offsets of the pattern in pixels (fixed-point offset times
+/// 2^-bits, exact), padded with zeros to a whole number of lanes.
+struct SampleOffsets {
+  int samples = 0;
+  alignas(64) std::array<double, MaskTable::kPadded> x{}, y{};
+};
+
+void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets);
+
+/// One pixel's per-sample depth work for an f32 depth format: the plane's
+/// depth at sample s is d0 + ((px + x_s − x0)·ddx + (py + y_s − y0)·ddy),
+/// clamped to [0, 1] and rounded to float — SampleDepth's operations in its
+/// order, so every lane equals the scalar value bit for bit (px + x_s is
+/// exact: it is the sample's fixed-point position times 2^-bits).
+struct DepthPixel {
+  const DepthPlane* plane = nullptr;
+  const SampleOffsets* offsets = nullptr;
+  int px = 0, py = 0;
+  std::uint64_t mask = 0;   ///< the samples to work on
+  bool reversed = false;    ///< kF32Reversed: larger is closer
+  std::uint32_t id = 0;     ///< owner written where the depth test passes
+};
+
+/// Entries past the pattern's count that a depth kernel may load and store
+/// back unchanged: one lane group less one, at most 8 doubles per vector.
+inline constexpr std::size_t kDepthLanePad = 8;
+
+/// The opaque pass's strict depth test: for s in mask where the sample's
+/// depth is closer than depth[s], depth[s] = it and owner[s] = id. depth and
+/// owner hold the pixel's samples and kDepthLanePad entries past the
+/// pattern's count (lanes past it are loaded and stored back unchanged).
+using DepthTestFn = void (*)(const DepthPixel& pixel, float* depth, std::uint32_t* owner);
+/// The depths of every sample lane of the pixel into out[0 .. samples),
+/// whatever the mask (out holds samples + kDepthLanePad floats).
+using DepthsFn = void (*)(const DepthPixel& pixel, float* out);
+
+struct DepthKernel {
+  DepthTestFn test = nullptr;
+  DepthsFn depths = nullptr;
+};
+
+/// The depth kernels of a Highway target bit (as ChooseMaskKernel).
+DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where);
+
+/// Scalar references of the two kernels, by SampleDepth itself.
+void DepthTestReference(const RasterTriangle& t, const SampleContext& context,
+                        const DepthPixel& pixel, float* depth, std::uint32_t* owner);
+
 /// DepthCloser of core, inline: the per-sample loops and the list compare
 /// depths far too often for a call each.
 inline bool Closer(DepthFormat format, float a, float b) {

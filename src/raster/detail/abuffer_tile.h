@@ -23,6 +23,8 @@ struct ABufferTriangle {
 struct ABufferContext {
   const SampleContext* sample = nullptr;
   MaskKernel kernel;
+  DepthKernel depth;                      ///< used for the f32 depth formats
+  const SampleOffsets* offsets = nullptr;  ///< the pattern in pixels, for `depth`
   int budget = 8;  ///< fragments per pixel
   std::uint64_t full_mask = 0;
   VisibilityBuffer* opaque = nullptr;  ///< optional per-sample opaque visibility
@@ -32,8 +34,11 @@ struct ABufferContext {
 /// per tile once grown): the tile's per-sample opaque depth and owner, the
 /// fragment pool and a row of masks.
 struct ABufferScratch {
+  // Per sample of the tile, plus kDepthLanePad entries so that a depth
+  // kernel's last lane group of the last pixel stays inside.
   std::vector<float> depth;
   std::vector<std::uint32_t> owner;  ///< index into the tile's triangles, or kNoHit
+  std::vector<float> lane_depths;    ///< one pixel's sample depths (DepthsFn)
   std::vector<Fragment> pool;
   std::vector<PixelList> lists;
   std::vector<std::uint64_t> masks;
