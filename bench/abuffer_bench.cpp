@@ -189,7 +189,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   RenderOptions options;
   options.method = kind == Kind::kABuffer ? Method::kABuffer : Method::kZBuffer;
   options.samples = kind == Kind::kSupersample ? 1 : samples;
-  options.abuffer_budget = 8;
+  options.abuffer_budget = 32;  // the command line's default (cli.h): glass does not overflow
   const api::Renderer renderer(options);
   const shade::ShadeOptions shading{shade::Shading::kFlat, {}, 0};
   api::Frame frame;
@@ -229,6 +229,13 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     state.counters["overflow_pixels"] = static_cast<double>(c.at("abuffer.overflow_pixels"));
     state.counters["insertions_per_s"] = benchmark::Counter(
         static_cast<double>(c.at("abuffer.insertions")) * n, benchmark::Counter::kIsRate);
+    // Per core: the insertions happen in the tile stage, on every thread.
+    const double tiles_s = frame.stats.timings_ms["raster.tiles"] / 1e3;
+    const double threads = static_cast<double>(frame.stats.counts["threads"]);
+    if (tiles_s > 0.0 && threads > 0.0) {
+      state.counters["insertions_per_core_s"] =
+          static_cast<double>(c.at("abuffer.insertions")) / (tiles_s * threads);
+    }
   } else {
     state.counters["bytes_per_pixel_avg"] = z_bytes / pixels;
     state.counters["bytes_per_pixel_worst"] = z_bytes / pixels;

@@ -8,8 +8,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -36,24 +34,6 @@ using namespace detail;  // NOLINT: this file composes the detail stages
 // 2 MiB pages that can be backed by huge pages (AdviseHugePages). A frame of
 // 1M triangles still has ~30 chunks for the setup tasks.
 constexpr std::size_t kChunkTriangles = 32768;
-constexpr std::size_t kHugePage = std::size_t{2} << 20;
-
-// Asks the kernel to back the whole 2 MiB pages inside [data, data + bytes)
-// with transparent huge pages before they are first touched: fresh arrays of
-// a frame (set-up triangles, the fragment lists) otherwise cost one page
-// fault per 4 KiB, which measured as much time as the setup itself. Only
-// advice: the result does not depend on whether the kernel follows it.
-void AdviseHugePages(const void* data, std::size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  const auto begin = reinterpret_cast<std::uintptr_t>(data);
-  const std::uintptr_t first = (begin + kHugePage - 1) / kHugePage * kHugePage;
-  const std::uintptr_t last = (begin + bytes) / kHugePage * kHugePage;
-  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
 
 // Reserves `n` elements of fresh memory, advised for huge pages.
 template <typename T>
@@ -165,12 +145,15 @@ void SetupAndBin(ABufferFrame& f, Stats& stats) {
   });
 }
 
-void RunTiles(const ABufferFrame& f, const ABufferContext& context,
+// Per thread: the tile scratch and the arena its tile results live in,
+// kept until the lists are gathered.
+using ThreadScratch = tbb::enumerable_thread_specific<ABufferScratch>;
+
+void RunTiles(const ABufferFrame& f, const ABufferContext& context, ThreadScratch& scratch,
               std::vector<ABufferTileResult>& results, Stats& stats) {
   ScopedTimer timer(stats, "raster.tiles");
   const TileGrid& g = f.grid;
   results.resize(g.num_tiles());
-  tbb::enumerable_thread_specific<ABufferScratch> scratch;
   tbb::enumerable_thread_specific<std::vector<ABufferTriangle>> lists;
   tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
     std::vector<ABufferTriangle>& list = lists.local();
@@ -190,7 +173,8 @@ void RunTiles(const ABufferFrame& f, const ABufferContext& context,
 }
 
 // Copies the tiles' lists into the frame's CSR arrays, in pixel order.
-void Gather(std::vector<ABufferTileResult>& results, FragmentBuffer& out, Stats& stats) {
+void Gather(const TileGrid& grid, std::vector<ABufferTileResult>& results, FragmentBuffer& out,
+            Stats& stats) {
   ScopedTimer timer(stats, "raster.gather");
   const std::size_t pixels = out.num_pixels();
   out.first.assign(pixels + 1, 0);
@@ -209,20 +193,24 @@ void Gather(std::vector<ABufferTileResult>& results, FragmentBuffer& out, Stats&
     worst = std::max(worst, out.first[p + 1]);
     out.first[p + 1] += out.first[p];
   }
+  // Appended in pixel order, one tile row span at a time: each fragment is
+  // written once (no zero fill first), into huge-page advised memory.
   out.fragments.clear();
   ReserveHuge(out.fragments, out.first[pixels]);
-  out.fragments.resize(out.first[pixels]);
-  tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t t) {
-    const ABufferTileResult& r = results[t];
-    const Fragment* src = r.fragments.data();
-    std::size_t p = 0;
-    for (int y = r.y0; y <= r.y1; ++y) {
-      for (int x = r.x0; x <= r.x1; ++x, ++p) {
-        std::copy(src, src + r.counts[p], out.fragments.begin() + out.first[out.PixelIndex(x, y)]);
-        src += r.counts[p];
+  std::vector<const Fragment*> cursor(results.size());
+  std::vector<std::size_t> pixel(results.size(), 0);
+  for (std::size_t t = 0; t < results.size(); ++t) cursor[t] = results[t].fragments;
+  for (std::size_t row = 0; row < results.size(); row += grid.tiles_x) {
+    for (int y = results[row].y0; y <= results[row].y1; ++y) {
+      for (std::size_t t = row; t < row + grid.tiles_x; ++t) {
+        const ABufferTileResult& r = results[t];
+        std::size_t n = 0;
+        for (int x = r.x0; x <= r.x1; ++x) n += r.counts[pixel[t]++];
+        out.fragments.insert(out.fragments.end(), cursor[t], cursor[t] + n);
+        cursor[t] += n;
       }
     }
-  });
+  }
   ListCounts total;  // summed in tile order
   std::size_t pool_bytes = 0;
   for (const ABufferTileResult& r : results) {
@@ -254,14 +242,15 @@ void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& ou
   PlanChunks(f, stats);
   SetupAndBin(f, stats);
   std::vector<ABufferTileResult> results;
-  RunTiles(f, context, results, stats);
+  ThreadScratch scratch;
+  RunTiles(f, context, scratch, results, stats);
   SetupCounts counts;
   std::int64_t input = 0;
   for (const Chunk& c : f.chunks) AccumulateCounts(counts, c.batch.counts);
   for (const scene::Mesh* mesh : f.meshes)
     input += static_cast<std::int64_t>(mesh->num_triangles());
   AddTriangleCounts(counts, input, stats);
-  Gather(results, out, stats);
+  Gather(f.grid, results, out, stats);
 }
 
 }  // namespace

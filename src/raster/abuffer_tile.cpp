@@ -11,7 +11,10 @@
 // engine's 8x8 block descent (trivial reject / trivial accept).
 #include "raster/detail/abuffer_tile.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <bit>
 #include <cmath>
 
@@ -255,6 +258,31 @@ void PrepareScratch(const ABufferContext& context, const TileRect& tile, ABuffer
 
 }  // namespace
 
+void AdviseHugePages(const void* data, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t first = (begin + kHugePage - 1) / kHugePage * kHugePage;
+  const std::uintptr_t last = (begin + bytes) / kHugePage * kHugePage;
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+Fragment* FragmentArena::Reserve(std::size_t n) {
+  // 2^20 fragments (40 MiB of address space, touched only as filled) hold
+  // a few hundred tiles of ordinary depth complexity.
+  constexpr std::size_t kChunk = std::size_t{1} << 20;
+  if (chunks_.empty() || chunks_.back().capacity() - chunks_.back().size() < n) {
+    std::vector<Fragment>& chunk = chunks_.emplace_back();
+    chunk.reserve(std::max(kChunk, n));
+    AdviseHugePages(chunk.data(), chunk.capacity() * sizeof(Fragment));
+  }
+  return chunks_.back().data() + chunks_.back().size();
+}
+
 void RasterizeABufferTile(const ABufferContext& context,
                           const std::vector<ABufferTriangle>& triangles, ABufferScratch& scratch,
                           ABufferTileResult& result) {
@@ -281,12 +309,10 @@ void RasterizeABufferTile(const ABufferContext& context,
       total += static_cast<std::size_t>(list.count);
     }
   }
-  // Sized once: the result outlives the tile, so each is fresh memory.
-  result.fragments.clear();
-  result.fragments.reserve(total);
+  result.fragments = scratch.arena.Reserve(total);
   for (std::size_t p = 0; p < pixels; ++p) {
     const PixelList& list = scratch.lists[p];
-    result.fragments.insert(result.fragments.end(), list.slots, list.slots + list.count);
+    scratch.arena.Append(list.slots, static_cast<std::size_t>(list.count));
   }
   result.pool_bytes = scratch.pool.size() * sizeof(Fragment) +
                       scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));

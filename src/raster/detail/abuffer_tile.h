@@ -30,6 +30,28 @@ struct ABufferContext {
   VisibilityBuffer* opaque = nullptr;  ///< optional per-sample opaque visibility
 };
 
+/// Asks the kernel to back the whole 2 MiB pages inside [data, data + bytes)
+/// with transparent huge pages before they are first touched (advice only:
+/// no result depends on it). A frame's fresh arrays otherwise cost one page
+/// fault per 4 KiB, measured at as much time as the setup itself.
+void AdviseHugePages(const void* data, std::size_t bytes);
+
+/// The fragments of the tiles one thread ran, kept until the frame's lists
+/// are gathered: chunks of reserved memory (advised for huge pages) that are
+/// appended to and never moved, so tile results point into them.
+class FragmentArena {
+ public:
+  /// Room for n more fragments in one chunk; returns where they will go.
+  Fragment* Reserve(std::size_t n);
+  /// Appends n fragments (within the last Reserve).
+  void Append(const Fragment* data, std::size_t n) {
+    chunks_.back().insert(chunks_.back().end(), data, data + n);
+  }
+
+ private:
+  std::vector<std::vector<Fragment>> chunks_;
+};
+
 /// Per-thread scratch reused by every tile the thread runs (no allocation
 /// per tile once grown): the tile's per-sample opaque depth and owner, the
 /// fragment pool and a row of masks.
@@ -43,13 +65,14 @@ struct ABufferScratch {
   std::vector<PixelList> lists;
   std::vector<std::uint64_t> masks;
   MaskTable table;
+  FragmentArena arena;  ///< the thread's tile results
 };
 
 /// One tile's fragment lists, pixels in row-major order within the tile.
 struct ABufferTileResult {
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
-  std::vector<std::uint32_t> counts;  ///< fragments per pixel
-  std::vector<Fragment> fragments;    ///< the pixels' lists, concatenated
+  std::vector<std::uint32_t> counts;    ///< fragments per pixel
+  const Fragment* fragments = nullptr;  ///< the pixels' lists, concatenated (in an arena)
   std::vector<std::uint8_t> approximated;
   ListCounts list_counts;
   std::size_t pool_bytes = 0;  ///< the tile's working set (pool and sample buffers)
