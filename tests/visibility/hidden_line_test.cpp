@@ -400,6 +400,11 @@ TEST(HiddenLine, VerifiesAgainstEmbreeWithNothingUnexplained) {
       EXPECT_GT(v.report.agree, v.report.samples * 9 / 10) << test::Describe(v.report);
       EXPECT_GT(v.stats.counts.at("hidden_line.checked.hidden"), 0);
       EXPECT_EQ(v.report.classes.size(), v.truth.visibility.num_samples());
+      const nlohmann::json report = api::ReportJson(v, *scene, o);
+      EXPECT_EQ(report["unexplained"], 0);
+      EXPECT_EQ(report["samples"], v.report.samples);
+      EXPECT_EQ(report["raster"]["hidden_line"]["edges"],
+                v.raster.stats.counts.at("hidden_line.edges"));
     }
   }
 }

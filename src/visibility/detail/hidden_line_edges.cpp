@@ -4,6 +4,7 @@
 #include "visibility/detail/hidden_line_edges.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <tuple>
