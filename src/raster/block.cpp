@@ -19,6 +19,50 @@ SampleBounds MakeSampleBounds(const SampleContext& context) {
   return SampleBounds{*ox_min, *ox_max, *oy_min, *oy_max};
 }
 
+TileTables MakeTileTables(const SampleContext& context) {
+  TileTables tab;
+  const int num_samples = static_cast<int>(context.sample_x->size());
+  const int bits = context.subpixel_bits;
+  tab.format = context.format;
+  tab.depth_bits = context.format == DepthFormat::kU24   ? 24
+                   : context.format == DepthFormat::kU16 ? 16
+                                                         : 0;
+  tab.depth_levels = std::ldexp(1.0, tab.depth_bits) - 1.0;
+  tab.unit = std::ldexp(1.0, -bits);
+  tab.num_samples = num_samples;
+  tab.row_samples = kBlockPx * num_samples;
+  tab.bounds = MakeSampleBounds(context);
+  const double unit = tab.unit;
+  const std::size_t row_entries = static_cast<std::size_t>(tab.row_samples) + kTableLanes;
+  tab.row_x.assign(row_entries, 0.0);
+  tab.row_y.assign(row_entries, 0.0);
+  for (int k = 0; k < tab.row_samples; ++k) {
+    const std::int64_t ox = (*context.sample_x)[k % num_samples];
+    tab.row_x[k] = (k / num_samples) + static_cast<double>(ox) * unit;
+    tab.row_y[k] = static_cast<double>((*context.sample_y)[k % num_samples]) * unit;
+  }
+  // Entries past a box's last sample (rows below the box) are computed too
+  // but masked off by the kernel; a box has at most kDirectSamples samples.
+  const std::size_t small_entries = static_cast<std::size_t>(kDirectSamples) * kSmallLanes;
+  tab.small_fx.assign(small_entries, 0.0);
+  tab.small_fy.assign(small_entries, 0.0);
+  tab.small_index.assign(small_entries, 0);
+  for (int w = 1; w <= kDirectSamples; ++w) {
+    const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
+    for (int k = 0; k < kDirectSamples; ++k) {
+      const int pixel = k / num_samples, s = k % num_samples;
+      const int col = pixel % w, row = pixel / w;
+      tab.small_fx[first + k] = static_cast<double>(
+          SampleToFixed(col, (*context.sample_x)[s], bits));
+      tab.small_fy[first + k] = static_cast<double>(
+          SampleToFixed(row, (*context.sample_y)[s], bits));
+      tab.small_index[first + k] =
+          (static_cast<std::int64_t>(row) * context.width + col) * num_samples + s;
+    }
+  }
+  return tab;
+}
+
 BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& bounds,
                          const PixelRect& block) {
   const std::int64_t sx_lo = SampleToFixed(block.x0, bounds.ox_min, bits);

@@ -1,13 +1,16 @@
 // The tiled engine's SIMD tile kernel, written once against Highway and
-// compiled for every x86 target (foreach_target.h): per triangle the block
-// descent of block.cpp, then per block row lane-wide int64 edge values (exact
-// adds of per-triangle lane offsets), double depth and barycentrics in the
+// compiled for every x86 target (foreach_target.h). Per bin entry: boxes of
+// at most kDirectSamples samples go to the small-triangle path (all the
+// box's samples in lanes at once); larger ones take the block descent of
+// block.cpp, then per block row lane-wide int64 edge values (exact adds of
+// per-triangle lane offsets). Depth and barycentrics are double in the
 // reference's operation order (Mul/Add/Div, never MulAdd), so every lane
 // equals the reference's scalar result bit for bit.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "raster/simd.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 
+#include <hwy/cache_control.h>
 #include <hwy/highway.h>
 
 #include <algorithm>
@@ -26,144 +29,69 @@ namespace hn = hwy::HWY_NAMESPACE;
 using DI = hn::ScalableTag<std::int64_t>;
 using DD = hn::Rebind<double, DI>;
 using DF = hn::Rebind<float, DI>;
-// Lanes of the widest target (AVX-512: 8 x 64 bit); tables are padded by it.
-constexpr int kMaxLanes = 8;
+static_assert(kTableLanes >= static_cast<int>(hn::MaxLanes(DI())),
+              "per-lane tables are padded by the widest target's lanes");
 
-// Per-tile tables of one block row: sample k of the row (pixel k / S of the
-// block, pattern sample k % S) has pixel-space offsets x_off[k], y_off[k]
-// from the row's first pixel origin (exact: multiples of 2^-bits, < 8), and
-// per triangle edge_off[e][k], the exact int64 change of edge e from the
-// pixel origin (bx0, py) to that sample.
-struct RowTables {
-  int row_samples = 0;  // kBlockPx * S
-  std::vector<double> x_off, y_off;
-  std::vector<std::int64_t> edge_off[3];
-  SampleBounds bounds;  // the pattern's extreme offsets, for ClassifyBlock
-};
+// Per-triangle scratch of the block descent: edge_off[e][k] is the exact
+// int64 change of edge e from a block row's first pixel origin to sample k
+// of the row, max_off[e] its largest value over the row (a conservative
+// bound for any partial row). On the stack up to 16 samples per pixel.
+constexpr int kStackRowSamples = kBlockPx * 16 + kTableLanes;
+struct EdgeScratch {
+  std::int64_t stack[3][kStackRowSamples];
+  std::vector<std::int64_t> heap;  // only for patterns of more than 16 samples
+  std::int64_t* edge_off[3] = {};
+  std::int64_t max_off[3] = {};
 
-void InitRowTables(const SampleContext& context, RowTables& r) {
-  const int num_samples = static_cast<int>(context.sample_x->size());
-  r.row_samples = kBlockPx * num_samples;
-  r.bounds = MakeSampleBounds(context);
-  const std::size_t n = static_cast<std::size_t>(r.row_samples) + kMaxLanes;
-  r.x_off.assign(n, 0.0);
-  r.y_off.assign(n, 0.0);
-  for (auto& e : r.edge_off) e.assign(n, 0);
-  const double unit = std::ldexp(1.0, -context.subpixel_bits);
-  for (int k = 0; k < r.row_samples; ++k) {
-    const std::int64_t ox = (*context.sample_x)[k % num_samples];
-    r.x_off[k] = (k / num_samples) + static_cast<double>(ox) * unit;
-    r.y_off[k] = static_cast<double>((*context.sample_y)[k % num_samples]) * unit;
+  explicit EdgeScratch(int row_samples) {
+    const std::size_t n = static_cast<std::size_t>(row_samples) + kTableLanes;
+    if (n <= kStackRowSamples) {
+      for (int e = 0; e < 3; ++e) edge_off[e] = stack[e];
+    } else {
+      heap.assign(3 * n, 0);
+      for (int e = 0; e < 3; ++e) edge_off[e] = heap.data() + e * n;
+    }
+    for (int e = 0; e < 3; ++e) std::fill(edge_off[e], edge_off[e] + n, std::int64_t{0});
   }
-}
+};
 
 // edge_off for one triangle: per sample c_s = dx·oy - dy·ox (|c_s| < 2^(2·bits+32)),
 // then one step of -dy·2^bits per pixel, by adds.
-void FillEdgeOffsets(const RasterTriangle& t, const SampleContext& context, RowTables& r) {
+void FillEdgeOffsets(const RasterTriangle& t, const SampleContext& context, int row_samples,
+                     EdgeScratch& r) {
   const int num_samples = static_cast<int>(context.sample_x->size());
   const int bits = context.subpixel_bits;
   for (int e = 0; e < 3; ++e) {
     const Edge& edge = t.edges[e];
     const std::int64_t step = -edge.dy * (std::int64_t{1} << bits);
-    std::int64_t* out = r.edge_off[e].data();
+    std::int64_t* out = r.edge_off[e];
+    std::int64_t max_off = 0;
     for (int s = 0; s < num_samples; ++s) {
       out[s] = edge.dx * (*context.sample_y)[s] - edge.dy * (*context.sample_x)[s];
+      max_off = s == 0 ? out[s] : std::max(max_off, out[s]);
     }
-    for (int k = num_samples; k < r.row_samples; ++k) out[k] = out[k - num_samples] + step;
+    for (int k = num_samples; k < row_samples; ++k) {
+      out[k] = out[k - num_samples] + step;
+      max_off = std::max(max_off, out[k]);
+    }
+    r.max_off[e] = max_off;
   }
 }
 
-// Loads n < Lanes floats (a row's tail) without reading past the buffer.
+// Loads the first n floats of a row's vector (n < Lanes at a row's tail)
+// without touching memory past them: a masked load, no copy through the
+// stack (whose store-to-load forwarding stalls the partial rows).
 hn::Vec<DD> LoadDepth(const float* p, std::size_t n) {
   const DF df;
   const DD dd;
   if (n >= hn::Lanes(dd)) return hn::PromoteTo(dd, hn::LoadU(df, p));
-  HWY_ALIGN float tmp[kMaxLanes] = {};
-  std::memcpy(tmp, p, n * sizeof(float));
-  return hn::PromoteTo(dd, hn::LoadU(df, tmp));
+  return hn::PromoteTo(dd, hn::MaskedLoad(hn::FirstN(df, n), df, p));
 }
 
 struct TriangleLanes {
   hn::Vec<DD> x0, y0, d0, ddx, ddy, inv_w[3], b1[3], b2[3];
   std::int64_t bias[3];
 };
-
-// The samples of one block row [bx0, bx1] at pixel row py; returns how many
-// were written.
-std::int64_t RasterizeRow(const RasterTriangle& t, const TriangleLanes& l, std::uint32_t mesh_id,
-                          const TileInput& input, const RowTables& r, int bx0, int bx1, int py,
-                          bool full) {
-  const DI di;
-  const DD dd;
-  const SampleContext& context = *input.context;
-  VisibilityBuffer& vis = *input.visibility;
-  const int bits = context.subpixel_bits;
-  const std::size_t num_samples = context.sample_x->size();
-  const std::size_t count = static_cast<std::size_t>(bx1 - bx0 + 1) * num_samples;
-  const std::size_t base = (static_cast<std::size_t>(py) * context.width + bx0) * num_samples;
-  const std::size_t lanes = hn::Lanes(di);
-  const bool reversed = context.format == DepthFormat::kF32Reversed;
-  const int depth_bits = context.format == DepthFormat::kU24 ? 24
-                         : context.format == DepthFormat::kU16 ? 16 : 0;
-  const auto levels = hn::Set(dd, std::ldexp(1.0, depth_bits) - 1.0);
-  hn::Vec<DI> row[3];
-  for (int e = 0; e < 3; ++e) {
-    row[e] = hn::Set(di, EvaluateEdge(t.edges[e], std::int64_t{bx0} << bits,
-                                      std::int64_t{py} << bits));
-  }
-  const auto px = hn::Set(dd, static_cast<double>(bx0));
-  const auto py_d = hn::Set(dd, static_cast<double>(py));
-  std::int64_t written = 0;
-  for (std::size_t k = 0; k < count; k += lanes) {
-    auto m = hn::FirstN(di, count - k);
-    hn::Vec<DI> e[3];
-    for (int j = 0; j < 3; ++j) {
-      e[j] = hn::Add(row[j], hn::LoadU(di, r.edge_off[j].data() + k));
-      if (!full) m = hn::And(m, hn::Gt(hn::Add(e[j], hn::Set(di, l.bias[j])), hn::Set(di, -1)));
-    }
-    if (hn::AllFalse(di, m)) continue;
-    // Depth: d0 + ((x - x0)·ddx + (y - y0)·ddy), clamped as std::clamp does.
-    const auto x = hn::Add(px, hn::LoadU(dd, r.x_off.data() + k));
-    const auto y = hn::Add(py_d, hn::LoadU(dd, r.y_off.data() + k));
-    auto d = hn::Add(l.d0, hn::Add(hn::Mul(hn::Sub(x, l.x0), l.ddx),
-                                   hn::Mul(hn::Sub(y, l.y0), l.ddy)));
-    const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
-    d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
-    if (depth_bits != 0) d = hn::Div(hn::Round(hn::Mul(d, levels)), levels);
-    const auto stored = hn::PromoteTo(dd, hn::DemoteTo(DF(), d));  // the float kept
-    const auto old = LoadDepth(vis.depth.data() + base + k, std::min(lanes, count - k));
-    if (context.depth_test) {
-      const auto closer = reversed ? hn::Gt(stored, old) : hn::Lt(stored, old);
-      m = hn::And(m, hn::RebindMask(di, closer));
-      if (hn::AllFalse(di, m)) continue;
-    }
-    // Perspective-correct barycentrics, as PerspectiveBary.
-    hn::Vec<DD> q[3];
-    for (int j = 0; j < 3; ++j) q[j] = hn::Mul(hn::ConvertTo(dd, e[j]), l.inv_w[j]);
-    const auto den = hn::Add(hn::Add(q[0], q[1]), q[2]);
-    const auto b1 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b1[0]), hn::Mul(q[1], l.b1[1])),
-                                    hn::Mul(q[2], l.b1[2])), den);
-    const auto b2 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b2[0]), hn::Mul(q[1], l.b2[1])),
-                                    hn::Mul(q[2], l.b2[2])), den);
-    HWY_ALIGN double depth_out[kMaxLanes], b1_out[kMaxLanes], b2_out[kMaxLanes];
-    hn::Store(stored, dd, depth_out);
-    hn::Store(b1, dd, b1_out);
-    hn::Store(b2, dd, b2_out);
-    std::uint8_t bits_out[8] = {};
-    hn::StoreMaskBits(di, m, bits_out);
-    for (std::size_t j = 0; j < lanes; ++j) {
-      if (!((bits_out[j / 8] >> (j % 8)) & 1)) continue;
-      const std::size_t index = base + k + j;
-      vis.depth[index] = static_cast<float>(depth_out[j]);
-      vis.mesh_id[index] = mesh_id;
-      vis.prim_id[index] = t.prim;
-      vis.b1[index] = static_cast<float>(b1_out[j]);
-      vis.b2[index] = static_cast<float>(b2_out[j]);
-      ++written;
-    }
-  }
-  return written;
-}
 
 TriangleLanes MakeTriangleLanes(const RasterTriangle& t) {
   const DD dd;
@@ -182,11 +110,202 @@ TriangleLanes MakeTriangleLanes(const RasterTriangle& t) {
   return l;
 }
 
+// Per-frame constants of the depth arithmetic.
+struct DepthLanes {
+  bool reversed = true;
+  int depth_bits = 0;  // 24 or 16 for the integer formats, else 0
+  hn::Vec<DD> levels;
+};
+
+DepthLanes MakeDepthLanes(const TileTables& tab) {
+  DepthLanes d;
+  d.reversed = tab.format == DepthFormat::kF32Reversed;
+  d.depth_bits = tab.depth_bits;
+  d.levels = hn::Set(DD(), tab.depth_levels);
+  return d;
+}
+
+// The stored depth at sample positions (x, y) in pixels, as SampleDepth:
+// d0 + ((x - x0)·ddx + (y - y0)·ddy), clamped as std::clamp does, then
+// StoreDepth's quantization and the float it keeps (promoted back, exactly).
+hn::Vec<DD> StoredDepth(const TriangleLanes& l, const DepthLanes& f, hn::Vec<DD> x,
+                        hn::Vec<DD> y) {
+  const DD dd;
+  auto d = hn::Add(l.d0, hn::Add(hn::Mul(hn::Sub(x, l.x0), l.ddx),
+                                 hn::Mul(hn::Sub(y, l.y0), l.ddy)));
+  const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
+  if (f.depth_bits != 0) d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
+  return hn::PromoteTo(dd, hn::DemoteTo(DF(), d));
+}
+
+// Perspective-correct barycentrics of the covered lanes, as PerspectiveBary.
+void LaneBary(const TriangleLanes& l, const hn::Vec<DI> e[3], hn::Vec<DD>& b1,
+              hn::Vec<DD>& b2) {
+  const DD dd;
+  hn::Vec<DD> q[3];
+  for (int j = 0; j < 3; ++j) q[j] = hn::Mul(hn::ConvertTo(dd, e[j]), l.inv_w[j]);
+  const auto den = hn::Add(hn::Add(q[0], q[1]), q[2]);
+  b1 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b1[0]), hn::Mul(q[1], l.b1[1])),
+                       hn::Mul(q[2], l.b1[2])), den);
+  b2 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b2[0]), hn::Mul(q[1], l.b2[1])),
+                       hn::Mul(q[2], l.b2[2])), den);
+}
+
+// The lanes of one vector that survived coverage (and, when `tested`, the
+// depth test), spilled for the scalar writes.
+struct LaneOut {
+  HWY_ALIGN double depth[kTableLanes];
+  HWY_ALIGN double b1[kTableLanes];
+  HWY_ALIGN double b2[kTableLanes];
+  std::uint8_t bits[8] = {};
+
+  void Spill(hn::Vec<DD> stored, const TriangleLanes& l, const hn::Vec<DI> e[3],
+             hn::Mask<DI> m) {
+    const DD dd;
+    hn::Vec<DD> v1, v2;
+    LaneBary(l, e, v1, v2);
+    hn::Store(stored, dd, depth);
+    hn::Store(v1, dd, b1);
+    hn::Store(v2, dd, b2);
+    hn::StoreMaskBits(DI(), m, bits);
+  }
+  bool Has(std::size_t j) const { return (bits[j / 8] >> (j % 8)) & 1; }
+};
+
+void WriteSample(VisibilityBuffer& vis, std::size_t index, const LaneOut& out, std::size_t j,
+                 std::uint32_t mesh_id, std::uint32_t prim) {
+  vis.depth[index] = static_cast<float>(out.depth[j]);
+  vis.mesh_id[index] = mesh_id;
+  vis.prim_id[index] = prim;
+  vis.b1[index] = static_cast<float>(out.b1[j]);
+  vis.b2[index] = static_cast<float>(out.b2[j]);
+}
+
+// The samples of one block row [bx0, bx1] at pixel row py, whose edge
+// values at the row's first pixel origin are row_e; returns how many were
+// written.
+std::int64_t RasterizeRow(const RasterTriangle& t, const TriangleLanes& l, std::uint32_t mesh_id,
+                          const TileInput& input, const EdgeScratch& r, const std::int64_t row_e[3],
+                          const PixelRect& row, bool full) {
+  const DI di;
+  const DD dd;
+  const SampleContext& context = *input.context;
+  const TileTables& tab = *input.tables;
+  VisibilityBuffer& vis = *input.visibility;
+  const std::size_t num_samples = tab.num_samples;
+  const std::size_t count = static_cast<std::size_t>(row.x1 - row.x0 + 1) * num_samples;
+  const std::size_t base =
+      (static_cast<std::size_t>(row.y0) * context.width + row.x0) * num_samples;
+  const std::size_t lanes = hn::Lanes(di);
+  const DepthLanes f = MakeDepthLanes(tab);
+  const hn::Vec<DI> start[3] = {hn::Set(di, row_e[0]), hn::Set(di, row_e[1]),
+                                hn::Set(di, row_e[2])};
+  const auto px = hn::Set(dd, static_cast<double>(row.x0));
+  const auto py = hn::Set(dd, static_cast<double>(row.y0));
+  std::int64_t written = 0;
+  for (std::size_t k = 0; k < count; k += lanes) {
+    auto m = hn::FirstN(di, count - k);
+    hn::Vec<DI> e[3];
+    for (int j = 0; j < 3; ++j) {
+      e[j] = hn::Add(start[j], hn::LoadU(di, r.edge_off[j] + k));
+      if (!full) m = hn::And(m, hn::Gt(hn::Add(e[j], hn::Set(di, l.bias[j])), hn::Set(di, -1)));
+    }
+    if (hn::AllFalse(di, m)) continue;
+    const auto stored = StoredDepth(l, f, hn::Add(px, hn::LoadU(dd, tab.row_x.data() + k)),
+                                    hn::Add(py, hn::LoadU(dd, tab.row_y.data() + k)));
+    if (context.depth_test) {
+      const auto old = LoadDepth(vis.depth.data() + base + k, std::min(lanes, count - k));
+      const auto closer = f.reversed ? hn::Gt(stored, old) : hn::Lt(stored, old);
+      m = hn::And(m, hn::RebindMask(di, closer));
+      if (hn::AllFalse(di, m)) continue;
+    }
+    LaneOut out;
+    out.Spill(stored, l, e, m);
+    for (std::size_t j = 0; j < lanes; ++j) {
+      if (!out.Has(j)) continue;
+      WriteSample(vis, base + k + j, out, j, mesh_id, t.prim);
+      ++written;
+    }
+  }
+  return written;
+}
+
+// The small-triangle path: every sample of `box` (at most kDirectSamples,
+// row-major, pattern samples innermost, as RasterizeTriangleRect visits
+// them) in lanes. A lane's edge value is the exact edge value at the box's
+// origin plus dx·fy - dy·fx, fx, fy its fixed-point offset from that origin:
+// |dx|, |dy| < 2^31 and fx, fy < 2^20, so each product is below 2^51 and the
+// difference below 2^52, an integer computed exactly in double and converted
+// exactly to int64. Positions and depth follow SampleDepth's arithmetic (the
+// positions are exact), so the lanes equal the reference's scalar results.
+// Samples of a box are not contiguous, so the depth test runs per written lane.
+std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
+                            const TileInput& input, const PixelRect& box) {
+  const DI di;
+  const DD dd;
+  const SampleContext& context = *input.context;
+  const TileTables& tab = *input.tables;
+  VisibilityBuffer& vis = *input.visibility;
+  const int bits = context.subpixel_bits;
+  const int w = box.x1 - box.x0 + 1;
+  const std::size_t n = static_cast<std::size_t>(w) * (box.y1 - box.y0 + 1) * tab.num_samples;
+  const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
+  const double* fx = tab.small_fx.data() + first;
+  const double* fy = tab.small_fy.data() + first;
+  const std::int64_t* index_off = tab.small_index.data() + first;
+  const std::size_t base =
+      (static_cast<std::size_t>(box.y0) * context.width + box.x0) * tab.num_samples;
+  const std::int64_t sx0 = std::int64_t{box.x0} << bits, sy0 = std::int64_t{box.y0} << bits;
+  hn::Vec<DI> origin[3], bias[3];
+  hn::Vec<DD> edge_dx[3], edge_dy[3];
+  for (int j = 0; j < 3; ++j) {
+    origin[j] = hn::Set(di, EvaluateEdge(t.edges[j], sx0, sy0));
+    bias[j] = hn::Set(di, t.edges[j].bias);
+    edge_dx[j] = hn::Set(dd, static_cast<double>(t.edges[j].dx));
+    edge_dy[j] = hn::Set(dd, static_cast<double>(t.edges[j].dy));
+  }
+  const TriangleLanes l = MakeTriangleLanes(t);
+  const DepthLanes f = MakeDepthLanes(tab);
+  const auto unit = hn::Set(dd, tab.unit);
+  const auto px = hn::Set(dd, static_cast<double>(box.x0));
+  const auto py = hn::Set(dd, static_cast<double>(box.y0));
+  const std::size_t lanes = hn::Lanes(di);
+  std::int64_t written = 0;
+  for (std::size_t k = 0; k < n; k += lanes) {
+    auto m = hn::FirstN(di, n - k);
+    const auto x_fixed = hn::LoadU(dd, fx + k), y_fixed = hn::LoadU(dd, fy + k);
+    hn::Vec<DI> e[3];
+    for (int j = 0; j < 3; ++j) {
+      const auto off = hn::Sub(hn::Mul(edge_dx[j], y_fixed), hn::Mul(edge_dy[j], x_fixed));
+      e[j] = hn::Add(origin[j], hn::ConvertTo(di, off));
+      m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), hn::Set(di, -1)));
+    }
+    if (hn::AllFalse(di, m)) continue;
+    const auto stored = StoredDepth(l, f, hn::Add(px, hn::Mul(x_fixed, unit)),
+                                    hn::Add(py, hn::Mul(y_fixed, unit)));
+    LaneOut out;
+    out.Spill(stored, l, e, m);
+    for (std::size_t j = 0; j < lanes; ++j) {
+      if (!out.Has(j)) continue;
+      const std::size_t index = base + static_cast<std::size_t>(index_off[k + j]);
+      const float depth = static_cast<float>(out.depth[j]);
+      if (context.depth_test &&
+          !(f.reversed ? depth > vis.depth[index] : depth < vis.depth[index])) {
+        continue;
+      }
+      WriteSample(vis, index, out, j, mesh_id, t.prim);
+      ++written;
+    }
+  }
+  return written;
+}
+
 // Whether the block at (bx, by) of the tile, whose samples in `block` the
 // triangle may cover, already holds only samples at least as close as any
 // the triangle can produce there (then no sample can pass the strict test).
-bool HiZRejects(const RasterTriangle& t, const TileInput& input, const RowTables& r,
-                const PixelRect& block, int bx, int by) {
+bool HiZRejects(const RasterTriangle& t, const TileInput& input, const PixelRect& block, int bx,
+                int by) {
   const HiZ& hiz = input.hiz;
   const SampleContext& context = *input.context;
   const std::size_t b = hiz.Index(bx, by);
@@ -197,16 +316,46 @@ bool HiZRejects(const RasterTriangle& t, const TileInput& input, const RowTables
     hiz.dirty[b] = 0;
   }
   const float nearest =
-      NearestBlockDepth(t, context.subpixel_bits, r.bounds, block, context.format);
+      NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds, block, context.format);
   return !DepthCloser(context.format, nearest, hiz.farthest[b]);
 }
 
+// The samples of one block the descent did not reject: rows whose largest
+// edge values over the row (row start + max_off) leave some edge negative
+// are skipped; the row start moves by dx·2^bits per row, exactly.
+std::int64_t RasterizeBlock(const RasterTriangle& t, const TriangleLanes& l, std::uint32_t mesh_id,
+                            const TileInput& input, const EdgeScratch& r, const PixelRect& block,
+                            bool full) {
+  const int bits = input.context->subpixel_bits;
+  std::int64_t row_e[3], step[3];
+  for (int j = 0; j < 3; ++j) {
+    row_e[j] = EvaluateEdge(t.edges[j], std::int64_t{block.x0} << bits,
+                            std::int64_t{block.y0} << bits);
+    step[j] = t.edges[j].dx * (std::int64_t{1} << bits);
+  }
+  std::int64_t written = 0;
+  for (int py = block.y0; py <= block.y1; ++py) {
+    bool skip = false;
+    // In 128 bits: a row's table reaches up to 7 pixels past the viewport,
+    // where the int64 bound of fixed.h is not guaranteed.
+    for (int j = 0; j < 3 && !full; ++j) {
+      skip |= static_cast<__int128>(row_e[j]) + r.max_off[j] + l.bias[j] < 0;
+    }
+    if (!skip) {
+      written += RasterizeRow(t, l, mesh_id, input, r, row_e,
+                              PixelRect{block.x0, block.x1, py, py}, full);
+    }
+    for (int j = 0; j < 3; ++j) row_e[j] += step[j];
+  }
+  return written;
+}
+
 // The block descent of one triangle over its box within the tile.
-void DescendBlocks(const TileTriangle& tri, const TileInput& input, const PixelRect& box,
-                   RowTables& r, TileCounts& counts) {
-  const RasterTriangle& t = *tri.triangle;
+void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInput& input,
+                   const PixelRect& box, EdgeScratch& r, TileCounts& counts) {
   const SampleContext& context = *input.context;
-  FillEdgeOffsets(t, context, r);
+  const TileTables& tab = *input.tables;
+  FillEdgeOffsets(t, context, tab.row_samples, r);
   const TriangleLanes l = MakeTriangleLanes(t);
   // Blocks are aligned to the tile's origin (tile_px is a multiple of 8).
   for (int by = input.y0 + (box.y0 - input.y0) / kBlockPx * kBlockPx; by <= box.y1;
@@ -215,20 +364,17 @@ void DescendBlocks(const TileTriangle& tri, const TileInput& input, const PixelR
          bx += kBlockPx) {
       const PixelRect block{std::max(bx, box.x0), std::min(bx + kBlockPx - 1, box.x1),
                             std::max(by, box.y0), std::min(by + kBlockPx - 1, box.y1)};
-      const BlockClass c = ClassifyBlock(t, context.subpixel_bits, r.bounds, block);
+      const BlockClass c = ClassifyBlock(t, context.subpixel_bits, tab.bounds, block);
       if (c.reject) {
         ++counts.blocks_rejected;
         continue;
       }
-      if (input.hiz.farthest != nullptr && HiZRejects(t, input, r, block, bx, by)) {
+      if (input.hiz.farthest != nullptr && HiZRejects(t, input, block, bx, by)) {
         ++counts.blocks_rejected_hiz;
         continue;
       }
       ++(c.full ? counts.blocks_full : counts.blocks_partial);
-      std::int64_t written = 0;
-      for (int py = block.y0; py <= block.y1; ++py) {
-        written += RasterizeRow(t, l, tri.mesh_id, input, r, block.x0, block.x1, py, c.full);
-      }
+      const std::int64_t written = RasterizeBlock(t, l, mesh_id, input, r, block, c.full);
       if (written > 0 && input.hiz.dirty != nullptr) input.hiz.dirty[input.hiz.Index(bx, by)] = 1;
       counts.written += written;
     }
@@ -244,25 +390,85 @@ void MarkDirty(const HiZ& hiz, const PixelRect& box) {
   }
 }
 
-void RasterizeTileSimd(const TileInput& input, TileCounts& counts) {
-  RowTables r;
-  InitRowTables(*input.context, r);
-  const int num_samples = static_cast<int>(input.context->sample_x->size());
-  const SampleTargets targets{input.visibility, nullptr};
-  for (std::size_t i = 0; i < input.num_triangles; ++i) {
-    const RasterTriangle& t = *input.triangles[i].triangle;
-    const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
-                        std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
-    if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * num_samples <= kDirectSamples) {
-      ++counts.direct;
-      const std::int64_t written = RasterizeTriangleRect(t, input.triangles[i].mesh_id,
-                                                         *input.context, targets, box);
-      if (written > 0 && input.hiz.dirty != nullptr) MarkDirty(input.hiz, box);
-      counts.written += written;
-      continue;
-    }
-    DescendBlocks(input.triangles[i], input, box, r, counts);
+// A small triangle whose box lies in one block is tested against that
+// block's hierarchical depth too (a box across blocks is rare and cheap).
+void SmallTriangle(const RasterTriangle& t, std::uint32_t mesh_id, const TileInput& input,
+                   const PixelRect& box, TileCounts& counts) {
+  ++counts.direct;
+  const HiZ& hiz = input.hiz;
+  if (hiz.farthest != nullptr && box.x0 / kBlockPx == box.x1 / kBlockPx &&
+      box.y0 / kBlockPx == box.y1 / kBlockPx &&
+      HiZRejects(t, input, box, box.x0 / kBlockPx * kBlockPx, box.y0 / kBlockPx * kBlockPx)) {
+    ++counts.direct_rejected_hiz;
+    return;
   }
+  const std::int64_t written = RasterizeSmall(t, mesh_id, input, box);
+  if (written > 0 && hiz.dirty != nullptr) MarkDirty(hiz, box);
+  counts.written += written;
+}
+
+// Bin entries between the depth prefetch of a triangle and its use (and
+// again between the record prefetch and the depth prefetch): a few triangles
+// of work cover a memory latency.
+constexpr std::uint32_t kPrefetchAhead = 4;
+// Rows of a box whose depth is prefetched (a box row is one or two lines).
+constexpr int kPrefetchRows = 16;
+
+void PrefetchRecord(const RasterTriangle& t) {
+  const auto* p = reinterpret_cast<const char*>(&t);
+  for (std::size_t b = 0; b < sizeof(RasterTriangle); b += 64) hwy::Prefetch(p + b);
+}
+
+void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
+  const int x0 = std::max(t.px_min, input.x0), x1 = std::min(t.px_max, input.x1);
+  const int y0 = std::max(t.py_min, input.y0);
+  const int y1 = std::min({t.py_max, input.y1, y0 + kPrefetchRows - 1});
+  const VisibilityBuffer& vis = *input.visibility;
+  for (int y = y0; y <= y1; ++y) {
+    const float* row = vis.depth.data() + vis.Index(x0, y, 0);
+    hwy::Prefetch(row);
+    hwy::Prefetch(vis.depth.data() + vis.Index(x1, y, 0));
+  }
+}
+
+// Counts are summed locally and added once, so that tasks of neighbouring
+// tiles do not write the shared per-tile array triangle by triangle.
+void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
+  const TileTables& tab = *input.tables;
+  EdgeScratch scratch(tab.row_samples);
+  TileCounts counts;
+  for (std::size_t c = 0; c < input.num_chunks; ++c) {
+    const ChunkView& chunk = input.chunks[c];
+    const ChunkBins& bins = *chunk.bins;
+    const std::uint32_t end = bins.begin[input.tile + 1];
+    for (std::uint32_t ref = bins.begin[input.tile]; ref < end; ++ref) {
+      // The set-up triangles of a pass (megabytes) and the tile's depth have
+      // mostly left the cache when the tile runs: fetch the record (280
+      // bytes, 5 lines) 2·kPrefetchAhead entries ahead, and the depth under
+      // the box of the one kPrefetchAhead ahead (its record arrived by now).
+      if (ref + 2 * kPrefetchAhead < end) {
+        PrefetchRecord(chunk.triangles[bins.refs[ref + 2 * kPrefetchAhead]]);
+      }
+      if (ref + kPrefetchAhead < end) {
+        PrefetchDepth(chunk.triangles[bins.refs[ref + kPrefetchAhead]], input);
+      }
+      const RasterTriangle& t = chunk.triangles[bins.refs[ref]];
+      const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
+                          std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
+      if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples <= kDirectSamples) {
+        SmallTriangle(t, chunk.mesh_id, input, box, counts);
+      } else {
+        DescendBlocks(t, chunk.mesh_id, input, box, scratch, counts);
+      }
+    }
+  }
+  tile_counts.written += counts.written;
+  tile_counts.blocks_rejected += counts.blocks_rejected;
+  tile_counts.blocks_full += counts.blocks_full;
+  tile_counts.blocks_partial += counts.blocks_partial;
+  tile_counts.direct += counts.direct;
+  tile_counts.blocks_rejected_hiz += counts.blocks_rejected_hiz;
+  tile_counts.direct_rejected_hiz += counts.direct_rejected_hiz;
 }
 
 std::int64_t CompiledTarget() { return HWY_TARGET; }
@@ -338,7 +544,8 @@ TileKernel ChooseTileKernel(const std::string& isa, const std::string& where) {
     Fail(where, std::string("the SIMD dispatch table does not hold target ") +
                     hwy::TargetName(target));
   }
-  return TileKernel{HWY_DISPATCH_TABLE(RasterizeTileSimd)[index], hwy::TargetName(target), target};
+  return TileKernel{HWY_DISPATCH_TABLE(RasterizeTileSimd)[index], hwy::TargetName(target), target,
+                    nullptr};
 }
 
 }  // namespace tessera::raster::detail

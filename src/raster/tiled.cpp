@@ -6,6 +6,7 @@
 // reference's bit for bit.
 #include <algorithm>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -147,24 +148,30 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
 }
 
 // Replays every chunk's bin of each tile, in chunk order, one task per tile.
+// The tile reads the chunks' bins in place (no per-tile list); the kernel's
+// lane tables are built once per frame, by the first pass.
 void TilePass(Frame& f, std::size_t first, std::size_t count,
               const std::vector<ChunkState>& states, VisibilityBuffer& out,
               std::vector<TileCounts>& tile_counts, Stats& stats) {
   ScopedTimer timer(stats, "raster.tiles");
+  if (!f.kernel.tables) {
+    f.kernel.tables = std::make_shared<const TileTables>(MakeTileTables(f.sample_context));
+  }
+  std::vector<ChunkView> chunks(count);  // the same views for every tile of the pass
+  for (std::size_t k = 0; k < count; ++k) {
+    chunks[k] = ChunkView{states[k].batch.triangles.data(), &states[k].bins,
+                          f.chunks[first + k].instance};
+  }
   const TileGrid& g = f.grid;
   tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
-    std::vector<TileTriangle> list;  // one allocation per tile and pass
-    for (std::size_t k = 0; k < count; ++k) {
-      const ChunkBins& bins = states[k].bins;
-      const std::uint32_t mesh_id = f.chunks[first + k].instance;
-      for (std::uint32_t r = bins.begin[tile]; r < bins.begin[tile + 1]; ++r) {
-        list.push_back({&states[k].batch.triangles[bins.refs[r]], mesh_id});
-      }
-    }
-    if (list.empty()) return;
+    bool empty = true;
+    for (const ChunkView& c : chunks) empty &= c.bins->begin[tile] == c.bins->begin[tile + 1];
+    if (empty) return;
     TileInput input;
     input.context = &f.sample_context;
+    input.tables = f.kernel.tables.get();
     input.visibility = &out;
+    input.tile = tile;
     input.x0 = (tile % g.tiles_x) * g.tile_px;
     input.y0 = (tile / g.tiles_x) * g.tile_px;
     input.x1 = std::min(input.x0 + g.tile_px, g.width) - 1;
@@ -174,8 +181,8 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
       input.hiz = HiZ{f.hiz_farthest.data(), f.hiz_dirty.data(),
                       (g.width + kBlockPx - 1) / kBlockPx};
     }
-    input.triangles = list.data();
-    input.num_triangles = list.size();
+    input.chunks = chunks.data();
+    input.num_chunks = chunks.size();
     f.kernel.run(input, tile_counts[tile]);
   });
 }
@@ -209,6 +216,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
     total.blocks_partial += c.blocks_partial;
     total.direct += c.direct;
     total.blocks_rejected_hiz += c.blocks_rejected_hiz;
+    total.direct_rejected_hiz += c.direct_rejected_hiz;
   }
   stats.Add("samples.written", total.written);
   stats.Add("blocks.rejected", total.blocks_rejected);
@@ -216,6 +224,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   stats.Add("blocks.partial", total.blocks_partial);
   stats.Add("blocks.direct", total.direct);
   stats.Add("blocks.rejected_hiz", total.blocks_rejected_hiz);
+  stats.Add("blocks.direct_rejected_hiz", total.direct_rejected_hiz);
 }
 
 }  // namespace

@@ -28,8 +28,10 @@ scene::Camera Camera90() {
 // `occluders` large triangles near the camera, then `n` smaller ones behind
 // and around them (some crossing the occluders' depth), then copies of the
 // first occluders (depth ties with samples already written), in that order
-// unless `back_to_front`.
-scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_to_front) {
+// unless `back_to_front`. `scale` scales the smaller triangles (0.1: about
+// one pixel, so that they take the small-triangle path).
+scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_to_front,
+                           double scale = 1.0) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   scene::Scene s = testing::MakeScene(96, 64, Camera90());
@@ -42,7 +44,7 @@ scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_t
   }
   for (int t = 0; t < n; ++t) {
     const glm::dvec3 c(u(rng) * 6.0, u(rng) * 4.0, -5.0 + 2.8 * u(rng));
-    const double size = 0.2 + 0.6 * (u(rng) + 1.0);
+    const double size = scale * (0.2 + 0.6 * (u(rng) + 1.0));
     testing::AddTriangle(back, c + size * glm::dvec3(u(rng), u(rng), u(rng)),
                          c + size * glm::dvec3(u(rng), u(rng), u(rng)),
                          c + size * glm::dvec3(u(rng), u(rng), u(rng)));
@@ -66,7 +68,8 @@ void ExpectIdentical(const VisibilityBuffer& a, const VisibilityBuffer& b) {
 }
 
 // Renders with and without occlusion culling (tiled) and the reference;
-// returns the blocks the hierarchical depth rejected.
+// returns the blocks the hierarchical depth rejected (blocks of the descent
+// plus small-triangle boxes).
 std::int64_t ExpectOcclusionChangesNothing(const scene::Scene& s, RenderOptions options,
                                            const SamplePattern& pattern) {
   VisibilityBuffer reference, without, with;
@@ -86,7 +89,12 @@ std::int64_t ExpectOcclusionChangesNothing(const scene::Scene& s, RenderOptions 
   EXPECT_EQ(with_stats.counts.at("blocks.full") + with_stats.counts.at("blocks.partial") +
                 rejected,
             without_stats.counts.at("blocks.full") + without_stats.counts.at("blocks.partial"));
-  return rejected;
+  // Small triangles are classified before the depth test, which only skips some.
+  EXPECT_EQ(with_stats.counts.at("blocks.direct"), without_stats.counts.at("blocks.direct"));
+  EXPECT_EQ(without_stats.counts.at("blocks.direct_rejected_hiz"), 0);
+  EXPECT_LE(with_stats.counts.at("blocks.direct_rejected_hiz"),
+            with_stats.counts.at("blocks.direct"));
+  return rejected + with_stats.counts.at("blocks.direct_rejected_hiz");
 }
 
 TEST(RasterHiZ, OcclusionCullingNeverChangesTheFrame) {
@@ -126,6 +134,29 @@ TEST(RasterHiZ, SameFrameForPatternsThreadsAndTileSizes) {
     }
   }
   EXPECT_GT(rejected, 0);
+}
+
+TEST(RasterHiZ, SmallTrianglesBehindOccludersAreRejected) {
+  // Pixel-sized triangles behind large occluders: the small-triangle path
+  // tests its box against the block's depth, for every depth format and
+  // pattern, and the frame still equals the reference's.
+  std::uint64_t seed = 300;
+  for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU16}) {
+    for (const SamplePattern& pattern : {SamplePattern::Center(), testing::FourSamples()}) {
+      const scene::Scene s = OccludedScene(seed++, 12, 3000, false, 0.1);
+      RenderOptions options;
+      options.depth = depth;
+      options.threads = 2;
+      options.tile_px = 32;
+      SCOPED_TRACE(std::string(ToString(depth)) + " samples " + std::to_string(pattern.count()));
+      ExpectOcclusionChangesNothing(s, options, pattern);
+      VisibilityBuffer vis;
+      Stats stats;
+      options.cull |= kCullOcclusion;
+      RasterizeTiled(s, options, pattern, vis, stats);
+      EXPECT_GT(stats.counts.at("blocks.direct_rejected_hiz"), 0);
+    }
+  }
 }
 
 TEST(RasterHiZ, OffWithoutTheDepthTest) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,9 @@ struct TileKernel {
   void (*run)(const TileInput& input, TileCounts& counts) = nullptr;
   std::string name;         ///< hwy::TargetName of the target, e.g. "AVX2"
   std::int64_t target = 0;  ///< Highway target bit
+  /// The frame's lane tables (MakeTileTables), built before the first tile
+  /// runs; shared read-only by every tile task.
+  std::shared_ptr<const TileTables> tables;
 };
 
 /// Highway targets this CPU and build can run, widest first.

@@ -1,13 +1,15 @@
 // The tile stage of the tiled engine: one tile's bins replayed in submission
 // order against the tile's samples, with a descent per 8x8 block (trivial
-// reject / trivial accept from the edge functions at the block's corners)
-// and the reference's per-sample arithmetic in SIMD lanes (simd.cpp).
+// reject / trivial accept from the edge functions at the block's corners),
+// a small-triangle path vectorized over a box's samples, and the reference's
+// per-sample arithmetic in SIMD lanes (simd.cpp).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "core/core.h"
+#include "raster/detail/bin.h"
 #include "raster/detail/setup.h"
 #include "raster/detail/tile.h"
 
@@ -16,9 +18,13 @@ namespace tessera::raster::detail {
 /// Pixels per side of a block of the coverage descent.
 inline constexpr int kBlockPx = 8;
 
-/// One bin entry as the tile stage sees it.
-struct TileTriangle {
-  const RasterTriangle* triangle = nullptr;
+/// One chunk of a pass as the tile stage reads it: the chunk's set-up
+/// triangles and its bins (tile t replays triangles[bins->refs[r]] for r in
+/// [bins->begin[t], bins->begin[t + 1])). The same views serve every tile of
+/// the pass, so a tile builds no triangle list of its own.
+struct ChunkView {
+  const RasterTriangle* triangles = nullptr;
+  const ChunkBins* bins = nullptr;
   std::uint32_t mesh_id = 0;
 };
 
@@ -38,15 +44,19 @@ struct HiZ {
   }
 };
 
+struct TileTables;
+
 /// One tile's work: its pixel rectangle (inclusive, inside the viewport) and
-/// its triangles in submission order.
+/// the chunks whose bins of tile `tile` it replays, in chunk order.
 struct TileInput {
   const SampleContext* context = nullptr;
+  const TileTables* tables = nullptr;  ///< MakeTileTables(*context)
   VisibilityBuffer* visibility = nullptr;
   HiZ hiz;
+  int tile = 0;
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
-  const TileTriangle* triangles = nullptr;
-  std::size_t num_triangles = 0;
+  const ChunkView* chunks = nullptr;
+  std::size_t num_chunks = 0;
 };
 
 /// What a tile did: samples written and blocks by outcome of the descent.
@@ -57,13 +67,23 @@ struct TileCounts {
   std::int64_t blocks_partial = 0;   ///< edges tested per sample
   std::int64_t direct = 0;           ///< small triangle-tile pairs tested sample by sample
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
+  std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
 };
 
 /// Triangles whose box within a tile holds at most this many samples skip
-/// the block descent and run the reference's sample loop over that box
-/// (RasterizeTriangleRect): for a box of a few pixels the per-block and
-/// per-row set-up of the SIMD path costs more than the samples themselves.
+/// the block descent: their box's samples go straight into SIMD lanes (the
+/// small-triangle path), as RasterizeTriangleRect would test them one by
+/// one: for a box of a few pixels the per-block and per-row set-up of the
+/// descent costs more than the samples themselves.
 inline constexpr int kDirectSamples = 16;
+
+/// Lanes every per-lane table is padded by: the widest target's int64
+/// vector (AVX-512, 8 lanes), so a full-vector load at any table entry
+/// stays inside the table.
+inline constexpr int kTableLanes = 8;
+/// Table entries per box width of the small-triangle path: kDirectSamples
+/// rounded up to whole vectors of kTableLanes.
+inline constexpr int kSmallLanes = (kDirectSamples + kTableLanes - 1) / kTableLanes * kTableLanes;
 
 /// The extreme sample offsets of the pattern (fixed point).
 struct SampleBounds {
@@ -71,6 +91,32 @@ struct SampleBounds {
 };
 
 SampleBounds MakeSampleBounds(const SampleContext& context);
+
+/// Per-frame lane tables of the tile kernel (built once per frame, read by
+/// every tile). SoA doubles so that a lane reads them with one vector load.
+///  - Block row: sample k of a row of kBlockPx pixels (pixel k / S, pattern
+///    sample k % S) lies at row_x[k], row_y[k] pixels from the row's first
+///    pixel origin (exact multiples of 2^-bits below kBlockPx).
+///  - Small path, box width w (1..kDirectSamples), lane k (pixel k / S in
+///    row-major order over the box, sample k % S): small_fx, small_fy at
+///    [(w - 1) · kSmallLanes + k] hold its fixed-point offset from the box's
+///    origin (integers below 16 · 2^16 = 2^20, exact as doubles) and
+///    small_index the offset of its visibility-buffer index from the index
+///    of the box's first sample.
+struct TileTables {
+  DepthFormat format = DepthFormat::kF32Reversed;
+  int depth_bits = 0;         ///< 24 or 16 for the integer formats, else 0
+  double depth_levels = 0.0;  ///< 2^depth_bits - 1
+  double unit = 1.0;          ///< 2^-bits: one fixed-point unit in pixels
+  int num_samples = 0;
+  int row_samples = 0;  ///< kBlockPx · S
+  SampleBounds bounds;
+  std::vector<double> row_x, row_y;
+  std::vector<double> small_fx, small_fy;
+  std::vector<std::int64_t> small_index;
+};
+
+TileTables MakeTileTables(const SampleContext& context);
 
 /// Per-triangle constants of the block descent (exact, int64).
 struct BlockClass {
