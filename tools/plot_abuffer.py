@@ -29,7 +29,12 @@ def load(bench_dir):
     data = {"benchmarks": []}
     for name in sorted(glob.glob(os.path.join(bench_dir, "abuffer_bench*.json"))):
         with open(name) as fh:
-            part = json.load(fh)
+            try:
+                part = json.load(fh)
+            except json.JSONDecodeError:
+                sys.stderr.write(f"plot_abuffer.py: {name} is incomplete (still running?); "
+                                 "left out\n")
+                continue
         data.setdefault("context", part.get("context", {}))
         data["benchmarks"] += part.get("benchmarks", [])
     machine = {}
@@ -39,8 +44,10 @@ def load(bench_dir):
             machine = json.load(fh)
     rows = {}
     for b in data.get("benchmarks", []):
-        if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "min":
-            continue  # tables use the fastest repetition (noisy shared machine)
+        # Single runs, or the median of tools/bench's repetitions (it reports
+        # aggregates only); of several, the fastest (noisy shared machine).
+        if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
+            continue
         m = NAME.match(b.get("run_name", b["name"]))
         if not m:
             continue
@@ -55,7 +62,15 @@ def load(bench_dir):
 
 
 def machine_lines(context, machine):
-    cpu = machine.get("cpu") or context.get("host_name", "?")
+    cpu = machine.get("cpu")
+    if not cpu:
+        # No tools/bench machine.json: this machine's CPU (the benchmark runs
+        # and the table are made on the same machine).
+        cpu = context.get("host_name", "?")
+        if os.path.exists("/proc/cpuinfo"):
+            with open("/proc/cpuinfo") as fh:
+                names = [l.split(":", 1)[1].strip() for l in fh if l.startswith("model name")]
+            cpu = names[0] if names else cpu
     cores = machine.get("cores") or context.get("num_cpus", "?")
     simd = machine.get("cpu_simd", "")
     date = machine.get("date") or context.get("date", "?")
@@ -73,6 +88,10 @@ def fmt(x, digits=1):
     if abs(x) >= 1000:
         return f"{x:,.0f}".replace(",", " ")
     return f"{x:.{digits}f}"
+
+
+def sci(x):
+    return "–" if x is None else f"{x:.2e}"
 
 
 def table(rows):
@@ -97,8 +116,8 @@ def table(rows):
                 scene, method, str(key[2]), fmt(r["real_time"]), fmt(r.get("raster_ms")),
                 fmt(r.get("resolve_ms")), fmt(ratio, 2), fmt(r.get("bytes_per_pixel_avg")),
                 fmt(r.get("bytes_per_pixel_worst")), fmt(r.get("peak_rss_mb")),
-                fmt(100.0 * r.get("coverage_error", 0.0), 3), fmt(r.get("colour_rms"), 4),
-                fmt(r.get("colour_max"), 3),
+                fmt(100.0 * r.get("coverage_error", 0.0), 3), sci(r.get("colour_rms")),
+                sci(r.get("colour_max")),
                 fmt(r.get("overflow_pixels"), 0) if "overflow_pixels" in r else "–",
                 f"{ins / 1e6:.1f} M" if ins else "–"]) + " |")
     return out
@@ -154,7 +173,8 @@ def plot(rows, out_path, caption):
         ax.set_xlabel("frame time, ms (1920×1080)")
         ax.set_ylabel("colour RMS error vs Embree truth")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.suptitle("Anti-aliasing: error versus time (labels: samples per pixel)")
     fig.text(0.01, 0.005, caption, fontsize=7, alpha=0.7)
     fig.tight_layout(rect=(0, 0.03, 1, 0.95))
@@ -167,8 +187,10 @@ def main(argv):
         return 2
     context, machine, rows = load(argv[1])
     if not rows:
-        sys.stderr.write(f"plot_abuffer.py: no abuffer_bench results in {argv[1]}\n")
-        return 1
+        # tools/bench with a --filter that left abuffer_bench out: nothing to write.
+        sys.stderr.write(f"plot_abuffer.py: no abuffer_bench results in {argv[1]}; "
+                         "abuffer.md and abuffer.png left as they were\n")
+        return 0
     threads = sorted({int(r.get("threads", 0)) for r in rows.values() if "skipped" not in r})
     isas = sorted({r.get("label", "") for r in rows.values() if "skipped" not in r} - {""})
     lines = ["# A-buffer vs MSAA vs supersampled z-buffer",
@@ -179,7 +201,8 @@ def main(argv):
              ""]
     lines += machine_lines(context, machine)
     lines += [f"- threads: {', '.join(map(str, threads))}; SIMD target: {', '.join(isas)}",
-              "- 1920×1080, flat shading, the fastest repetition of each case; frame = "
+              "- 1920×1080, flat shading, one run per case (tools/bench: the median of its "
+              "repetitions); frame = "
               "raster + resolve (shading, box filter or A-buffer resolve)",
               "- error against the Embree all-hits truth (every surface along each sample's "
               "ray, composited front to back) at the method's own sample positions, on the same "
@@ -187,7 +210,10 @@ def main(argv):
               "layer at 1080p would outlast the benchmark). Coverage error: samples whose "
               "surface list (A-buffer) or front surface (z-buffers) differs from the truth's; "
               "colour error over the pixels' RGB channels. A z-buffer treats transparent "
-              "surfaces as opaque, hence its large colour error on glass.",
+              "surfaces as opaque, hence its large colour error on glass. Against the truth "
+              "at the same samples, the error measures how exactly each method resolves "
+              "visibility there (edge samples within the fill rule's band), not how well "
+              "N samples approximate the pixel's area.",
               "- memory per pixel: A-buffer lists (40 B per fragment + 5 B per pixel), "
               "z-buffers 20 B per sample; peak RSS is the process's over the case",
               "- insertions / core·s: fragment insertions divided by the tile stage's time "
