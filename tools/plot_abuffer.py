@@ -142,7 +142,7 @@ def targets(rows):
     g = t(("glass", "ABuffer", 16))
     if g and g.get("insertions_per_core_s"):
         rate = g["insertions_per_core_s"] / 1e6
-        out.append(f"- glass, A-buffer 16: **{rate:.0f} M** fragment insertions per core second "
+        out.append(f"- glass, A-buffer 16: **{rate:.2f} M** fragment insertions per core second "
                    f"in the tile stage [target ≥ 100 M: {'met' if rate >= 100 else 'not met'}]")
     return out
 
@@ -218,6 +218,10 @@ def main(argv):
               "z-buffers 20 B per sample; peak RSS is the process's over the case",
               "- insertions / core·s: fragment insertions divided by the tile stage's time "
               "and thread count",
+              "- sample counts run (the others were left out of this run): " +
+              "; ".join(f"{s} " + ", ".join(str(n) for n in sorted({k[2] for k in rows
+                                                                  if k[0] == s}))
+                        for s in SCENES if any(k[0] == s for k in rows)),
               "", "## Targets (issue 5)", ""]
     lines += targets(rows) or ["- (the cases the targets need did not run)"]
     lines += ["", "## Every case", ""] + table(rows)
