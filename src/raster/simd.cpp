@@ -79,13 +79,21 @@ void FillEdgeOffsets(const RasterTriangle& t, const SampleContext& context, int 
 }
 
 // Loads the first n floats of a row's vector (n < Lanes at a row's tail)
-// without touching memory past them: a masked load, no copy through the
-// stack (whose store-to-load forwarding stalls the partial rows).
+// without touching memory past them. AVX2 and AVX-512 masked loads never
+// read masked-off lanes (and avoid a copy through the stack, whose
+// store-to-load forwarding stalls partial rows); Highway's MaskedLoad on
+// SSE4 and EMU128 loads the whole vector, so those copy the tail.
 hn::Vec<DD> LoadDepth(const float* p, std::size_t n) {
   const DF df;
   const DD dd;
   if (n >= hn::Lanes(dd)) return hn::PromoteTo(dd, hn::LoadU(df, p));
+#if HWY_TARGET <= HWY_AVX2
   return hn::PromoteTo(dd, hn::MaskedLoad(hn::FirstN(df, n), df, p));
+#else
+  HWY_ALIGN float tmp[kTableLanes] = {};
+  std::memcpy(tmp, p, n * sizeof(float));
+  return hn::PromoteTo(dd, hn::LoadU(df, tmp));
+#endif
 }
 
 struct TriangleLanes {
