@@ -5,8 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <thread>
 #include <unistd.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace tessera {
 
@@ -156,17 +160,52 @@ std::optional<SamplePattern> SamplePattern::Standard(int count) {
   }
 }
 
+namespace {
+
+// Asks the kernel to back [data, data + bytes) with transparent huge pages
+// where the range covers whole 2 MiB pages. A 1080p buffer at one sample is
+// 8 MiB per array: with 4 KiB pages its first touch costs ~2000 page faults
+// per array, which on a virtualised machine made the clear of a fresh frame
+// ~30% of it (perf: exc_page_fault under memset); 2 MiB pages cut the faults
+// 512-fold. Advice only: without THP (or off Linux) nothing changes.
+void AdviseHugePages(void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+// v.assign(n, value), keeping v's storage when it is large enough (a
+// renderer reusing its frame allocates nothing), else freeing it before
+// allocating the new one so that the peak is not old plus new.
+template <typename T>
+void Refill(std::vector<T>& v, std::size_t n, T value) {
+  if (v.capacity() < n) {
+    std::vector<T>().swap(v);
+    v.reserve(n);
+    AdviseHugePages(v.data(), n * sizeof(T));
+  }
+  v.assign(n, value);
+}
+
+}  // namespace
+
 void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat format) {
   width = w;
   height = h;
   pattern = p;
   depth_format = format;
   const std::size_t n = static_cast<std::size_t>(w) * h * p.offsets.size();
-  depth.assign(n, ClearDepth(format));
-  mesh_id.assign(n, kNoHit);
-  prim_id.assign(n, kNoHit);
-  b1.assign(n, 0.0f);
-  b2.assign(n, 0.0f);
+  Refill(depth, n, ClearDepth(format));
+  Refill(mesh_id, n, kNoHit);
+  Refill(prim_id, n, kNoHit);
+  Refill(b1, n, 0.0f);
+  Refill(b2, n, 0.0f);
 }
 
 // --- options ---------------------------------------------------------------

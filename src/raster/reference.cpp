@@ -1,7 +1,8 @@
 // The reference rasterizer's frame: validates the options against the
-// fixed-point range, then for each instance runs the vertex stage over all
-// its vertices and alternates setup and the sample loop over bounded batches
-// of triangles, so submission order is kept and memory stays small.
+// fixed-point range, then for each instance alternates setup (which
+// transforms the vertices of its batch, setup.h VertexWindow) and the sample
+// loop over bounded batches of triangles, so submission order is kept and
+// memory stays small.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -33,20 +34,17 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
                                        &context.sample_y, options.depth_test};
   const glm::dmat4 view_projection = detail::ViewProjection(scene, options);
   for (const char* key : {"raster.vertex", "raster.setup", "raster.tiles"}) {
-    stats.timings_ms[key] += 0.0;  // reported even for an empty scene
+    // Reported even for an empty scene; raster.vertex stays 0: setup
+    // transforms each batch's vertices (its time is in raster.setup).
+    stats.timings_ms[key] += 0.0;
   }
-  detail::ClipSpaceVertices vertices;
   detail::SetupBatch batch;
   std::int64_t input = 0, written = 0;
   for (std::size_t i = 0; i < scene.instances.size(); ++i) {
     const scene::Instance& instance = scene.instances[i];
     const std::string instance_where = where + ": instance " + std::to_string(i);
     const scene::Mesh& mesh = detail::InstanceMesh(scene, i, instance_where);
-    {
-      ScopedTimer timer(stats, "raster.vertex");
-      detail::TransformVertices(mesh, view_projection * instance.model, context.planes,
-                                vertices);
-    }
+    const glm::dmat4 mvp = view_projection * instance.model;
     input += static_cast<std::int64_t>(mesh.num_triangles());
     const detail::ClusterCull clusters = detail::CullClusters(scene, i, mesh, options);
     detail::AddClusterCounts(clusters, stats);
@@ -55,9 +53,8 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
         batch.triangles.clear();
         {
           ScopedTimer timer(stats, "raster.setup");
-          const detail::SetupSource source{&mesh, &vertices, begin,
-                                           std::min(range.end, begin + kBatchTriangles),
-                                           &instance_where};
+          const std::size_t end = std::min(range.end, begin + kBatchTriangles);
+          const detail::SetupSource source{&mesh, nullptr, begin, end, &instance_where, &mvp};
           detail::SetupTriangles(context, source, batch);
         }
         ScopedTimer timer(stats, "raster.tiles");

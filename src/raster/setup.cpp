@@ -4,6 +4,8 @@
 // consumes them; nothing here touches the visibility buffer.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -26,15 +28,93 @@ struct ScreenVertex {
   glm::dvec3 bary{0.0};
 };
 
-ScreenVertex ToScreen(const SetupContext& context, const geometry::ClipVertex& v) {
-  const glm::dvec4& p = v.position;
+// The divide and viewport of one clip-space vertex: the only place either
+// is computed, so cached and per-piece screen positions are the same bits.
+ScreenPosition Project(const SetupContext& context, const glm::dvec4& p) {
   const glm::dvec2 s = scene::ClipToScreen(p.x, p.y, p.w, context.width, context.height);
-  ScreenVertex out;
+  ScreenPosition out;
   out.fixed = {SnapToFixed(s.x, context.subpixel_bits), SnapToFixed(s.y, context.subpixel_bits)};
-  out.unsnapped = glm::dvec3(s.x, s.y, p.z / p.w);
+  out.x = s.x;
+  out.y = s.y;
+  out.d = p.z / p.w;
   out.inv_w = 1.0 / p.w;
-  out.bary = v.bary;
   return out;
+}
+
+ScreenVertex FromPosition(const ScreenPosition& p, const glm::dvec3& bary) {
+  ScreenVertex out;
+  out.fixed = p.fixed;
+  out.unsnapped = glm::dvec3(p.x, p.y, p.d);
+  out.inv_w = p.inv_w;
+  out.bary = bary;
+  return out;
+}
+
+ScreenVertex ToScreen(const SetupContext& context, const geometry::ClipVertex& v) {
+  return FromPosition(Project(context, v.position), v.bary);
+}
+
+glm::dvec3 UnitBary(int k) {
+  glm::dvec3 bary(0.0);
+  bary[k] = 1.0;
+  return bary;
+}
+
+// Outcode bits that send a triangle through the clipper (or to an error).
+constexpr std::uint16_t kOutNeedsClip = kOutNearFarMask | kOutGuardMask | kOutNonFinite;
+
+// Where corner k of triangle t lives in the arrays setup reads.
+struct VertexView {
+  const ClipSpaceVertices* clip = nullptr;
+  const ScreenPosition* screen = nullptr;  // null: project per corner
+  std::size_t num_vertices = 0;            // of the mesh, for the range check
+  std::size_t base = 0, begin = 0;
+  bool per_corner = false;
+
+  std::size_t Slot(std::size_t t, int k, std::uint32_t id) const {
+    return per_corner ? 3 * (t - begin) + static_cast<std::size_t>(k) : id - base;
+  }
+};
+
+// Transforms the vertices of the source's triangles into the window (see
+// VertexWindow) and projects those that need no clipping.
+VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
+                         VertexWindow& window) {
+  const scene::Mesh& mesh = *source.mesh;
+  const std::size_t num_vertices = mesh.num_vertices();
+  const std::uint32_t* ids = mesh.indices.data() + 3 * source.begin;
+  const std::size_t corners = 3 * (source.end - source.begin);
+  std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+  for (std::size_t j = 0; j < corners; ++j) {
+    if (ids[j] >= num_vertices) continue;  // reported by the triangle loop
+    lo = std::min(lo, ids[j]);
+    hi = std::max(hi, ids[j]);
+  }
+  const std::size_t span = lo <= hi ? std::size_t{hi} - lo + 1 : 0;
+  window.per_corner = span > kWindowSlotsPerCorner * corners;
+  window.base = lo <= hi ? lo : 0;
+  const std::size_t slots = window.per_corner ? corners : span;
+  ResizeClipSpaceVertices(slots, window.clip);
+  if (window.per_corner) {
+    TransformVertexList(mesh, *source.mvp, context.planes, ids, corners, window.clip);
+  } else {
+    TransformVertexWindow(mesh, *source.mvp, context.planes, window.base, span, window.clip);
+  }
+  window.screen.resize(slots);
+  const ClipSpaceVertices& c = window.clip;
+  for (std::size_t j = 0; j < slots; ++j) {
+    if (window.per_corner && ids[j] >= num_vertices) continue;  // slot never written
+    if (c.outcode[j] & kOutNeedsClip) continue;
+    window.screen[j] = Project(context, c.Position(j));
+  }
+  VertexView view;
+  view.clip = &window.clip;
+  view.screen = window.screen.data();
+  view.num_vertices = num_vertices;
+  view.base = window.base;
+  view.begin = source.begin;
+  view.per_corner = window.per_corner;
+  return view;
 }
 
 // ceil(v / 2^bits) for any sign (>> is an arithmetic, flooring shift).
@@ -60,7 +140,9 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
   if ((context.cull & kCullSmall) && !BoxContainsSample(context, lo, hi)) return Fate::kSmall;
 
   const int bits = context.subpixel_bits;
-  RasterTriangle t;
+  // Built in place (a RasterTriangle is ~280 bytes); removed again if its
+  // depth plane turns out degenerate.
+  RasterTriangle& t = out.emplace_back();
   t.edges = MakeTriangleEdges({v[0].fixed, v[1].fixed, v[2].fixed});
   // A sample (px << bits) + o with o in [0, 2^bits) can lie in [lo, hi] only
   // for px in [lo >> bits, hi >> bits]; clamped, the box may become empty.
@@ -77,7 +159,10 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
                               std::ldexp(static_cast<double>(v[k].fixed.y), -bits),
                               v[k].unsnapped.z);
     }
-    if (!MakeDepthPlane(snapped, t.depth)) return Fate::kZeroArea;
+    if (!MakeDepthPlane(snapped, t.depth)) {
+      out.pop_back();
+      return Fate::kZeroArea;
+    }
   }
   for (int k = 0; k < 3; ++k) {
     t.inv_w[k] = v[k].inv_w;
@@ -85,7 +170,6 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
   }
   t.prim = prim;
   t.front = front;
-  out.push_back(t);
   return Fate::kRasterized;
 }
 
@@ -157,41 +241,57 @@ bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const 
 
 void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch) {
   const std::vector<std::uint32_t>& indices = source.mesh->indices;
-  const ClipSpaceVertices& vertices = *source.vertices;
-  const std::size_t num_vertices = vertices.x.size();
+  VertexView view;
+  if (source.vertices) {
+    view.clip = source.vertices;
+    view.num_vertices = source.vertices->x.size();
+  } else {
+    view = PrepareWindow(context, source, batch.window);
+  }
+  const ClipSpaceVertices& vertices = *view.clip;
   for (std::size_t t = source.begin; t < source.end; ++t) {
     std::array<std::uint32_t, 3> id{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
+    std::array<std::size_t, 3> slot{};
     std::uint16_t all_out = 0xFFFF;
     std::uint16_t any_out = 0;
-    for (std::uint32_t i : id) {
-      if (i >= num_vertices) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = id[k];
+      if (i >= view.num_vertices) {
         Fail(*source.where, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(i) +
-                                " but the mesh has " + std::to_string(num_vertices) + " vertices");
+                                " but the mesh has " + std::to_string(view.num_vertices) +
+                                " vertices");
       }
-      if (vertices.outcode[i] & kOutNonFinite) {
+      slot[k] = view.Slot(t, k, i);
+      const std::uint16_t code = vertices.outcode[slot[k]];
+      if (code & kOutNonFinite) {
         Fail(*source.where, "triangle " + std::to_string(t) + " uses vertex " + std::to_string(i) +
                                 " whose clip-space position is not finite (NaN/Inf position "
                                 "or model matrix)");
       }
-      all_out &= vertices.outcode[i];
-      any_out |= vertices.outcode[i];
+      all_out &= code;
+      any_out |= code;
     }
     if ((context.cull & kCullFrustum) && (all_out & kOutFrustumMask)) {
       ++batch.counts.frustum;
       continue;
     }
-    batch.polygon.clear();
-    for (int k = 0; k < 3; ++k) {
-      glm::dvec3 bary(0.0);
-      bary[k] = 1.0;
-      batch.polygon.push_back({vertices.Position(id[k]), bary});
-    }
-    if (any_out & (kOutNearFarMask | kOutGuardMask)) {
-      ++batch.counts.clipped;
-      if (!ClipTriangle(context, any_out, batch)) {
-        CountFate(Fate::kNone, batch.counts);  // nothing inside the frustum
-        continue;
+    if (!(any_out & kOutNeedsClip)) {
+      // Unclipped: the polygon would be the triangle itself, one fan piece.
+      std::array<ScreenVertex, 3> v;
+      for (int k = 0; k < 3; ++k) {
+        v[k] = view.screen ? FromPosition(view.screen[slot[k]], UnitBary(k))
+                           : ToScreen(context, {vertices.Position(slot[k]), UnitBary(k)});
       }
+      CountFate(SetupPiece(context, v, static_cast<std::uint32_t>(t), batch.triangles),
+                batch.counts);
+      continue;
+    }
+    batch.polygon.clear();
+    for (int k = 0; k < 3; ++k) batch.polygon.push_back({vertices.Position(slot[k]), UnitBary(k)});
+    ++batch.counts.clipped;
+    if (!ClipTriangle(context, any_out, batch)) {
+      CountFate(Fate::kNone, batch.counts);  // nothing inside the frustum
+      continue;
     }
     // Fan triangulation of the (convex) clipped polygon; every piece keeps
     // the original triangle's prim id and carries barycentrics.

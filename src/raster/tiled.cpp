@@ -1,6 +1,7 @@
-// The tiled engine's frame: a parallel vertex stage, then passes over bounded
-// groups of triangle chunks: parallel setup (shared with the reference) and
-// binning per chunk, then one task per tile replaying the chunks' bins in
+// The tiled engine's frame: passes over bounded groups of triangle chunks:
+// parallel setup per chunk (shared with the reference; it transforms the
+// vertices its chunk uses, so no clip-space copy of a mesh is ever stored)
+// and binning per chunk, then one task per tile replaying the chunks' bins in
 // chunk order. Submission order, hence every depth tie, never depends on the
 // thread count, the tile size or the scheduling, so the output equals the
 // reference's bit for bit.
@@ -37,8 +38,6 @@ constexpr std::size_t kChunkTriangles = 4096;
 // stage; measured on sphere_1m, 32 chunks per pass (~40 MB) made the frame
 // 1.6x slower.
 constexpr std::size_t kPassChunks = 4;
-// Vertices per task of the vertex stage.
-constexpr std::size_t kVertexGrain = 16384;
 
 struct Chunk {
   std::uint32_t instance = 0;
@@ -61,7 +60,7 @@ struct Frame {
   TileKernel kernel;
   std::vector<std::string> where;             // per instance, for messages
   std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
-  std::vector<ClipSpaceVertices> vertices;    // per instance
+  std::vector<glm::dmat4> mvp;                // per instance
   std::vector<Chunk> chunks;
   std::vector<float> hiz_farthest;            // per 8x8 block, with kCullOcclusion
   std::vector<std::uint8_t> hiz_dirty;
@@ -104,19 +103,10 @@ void PlanChunks(Frame& f, Stats& stats) {
   }
 }
 
-void TransformAll(Frame& f, Stats& stats) {
-  ScopedTimer timer(stats, "raster.vertex");
+void ComposeMatrices(Frame& f) {
   const glm::dmat4 view_projection = ViewProjection(*f.scene, *f.options);
-  f.vertices.resize(f.meshes.size());
   for (std::size_t i = 0; i < f.meshes.size(); ++i) {
-    const scene::Mesh& mesh = *f.meshes[i];
-    const glm::dmat4 mvp = view_projection * f.scene->instances[i].model;
-    ResizeClipSpaceVertices(mesh.num_vertices(), f.vertices[i]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.num_vertices(), kVertexGrain),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        TransformVertexRange(mesh, mvp, f.context.planes, r.begin(), r.end(),
-                                             f.vertices[i]);
-                      });
+    f.mvp.push_back(view_projection * f.scene->instances[i].model);
   }
 }
 
@@ -130,8 +120,8 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
       ChunkState& state = states[k];
       state.batch.triangles.clear();
       try {
-        const SetupSource source{f.meshes[c.instance], &f.vertices[c.instance], c.begin, c.end,
-                                 &f.where[c.instance]};
+        const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
+                                 &f.where[c.instance], &f.mvp[c.instance]};
         SetupTriangles(f.context, source, state.batch);
       } catch (...) {
         state.error = std::current_exception();
@@ -189,7 +179,7 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
 
 void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   PlanChunks(f, stats);
-  TransformAll(f, stats);
+  ComposeMatrices(f);
   std::vector<ChunkState> states(std::min(kPassChunks, f.chunks.size()));
   std::vector<TileCounts> tile_counts(f.grid.num_tiles());
   SetupCounts counts;
@@ -252,7 +242,9 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
     f.hiz_dirty.assign(blocks, 0);
   }
   for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
-    stats.timings_ms[key] += 0.0;  // reported even for an empty scene
+    // Reported even for an empty scene; raster.vertex stays 0: setup
+    // transforms each chunk's vertices (its time is in raster.setup).
+    stats.timings_ms[key] += 0.0;
   }
   const int threads = ResolveThreads(options.threads);
   tbb::task_arena arena(threads);

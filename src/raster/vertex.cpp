@@ -60,23 +60,48 @@ void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out) {
   out.outcode.resize(n);
 }
 
-void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
-                          const FramePlanes& planes, std::size_t begin, std::size_t end,
+namespace {
+
+// clip = mvp · (x, y, z, 1), each row as ((m0·x + m1·y) + (m2·z + m3)), and
+// the outcode, written to `slot`. GLM is column-major: mvp[c][r] is row r
+// of column c.
+inline void TransformInto(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                          const FramePlanes& planes, std::size_t i, std::size_t slot,
                           ClipSpaceVertices& out) {
-  // GLM is column-major: mvp[c][r] is row r of column c.
   const auto row = [&mvp](int r, double x, double y, double z) {
     return (mvp[0][r] * x + mvp[1][r] * y) + (mvp[2][r] * z + mvp[3][r]);
   };
-  for (std::size_t i = begin; i < end; ++i) {
-    const double x = mesh.x[i];
-    const double y = mesh.y[i];
-    const double z = mesh.z[i];
-    const glm::dvec4 clip(row(0, x, y, z), row(1, x, y, z), row(2, x, y, z), row(3, x, y, z));
-    out.x[i] = clip.x;
-    out.y[i] = clip.y;
-    out.z[i] = clip.z;
-    out.w[i] = clip.w;
-    out.outcode[i] = ComputeOutcode(planes, clip);
+  const double x = mesh.x[i];
+  const double y = mesh.y[i];
+  const double z = mesh.z[i];
+  const glm::dvec4 clip(row(0, x, y, z), row(1, x, y, z), row(2, x, y, z), row(3, x, y, z));
+  out.x[slot] = clip.x;
+  out.y[slot] = clip.y;
+  out.z[slot] = clip.z;
+  out.w[slot] = clip.w;
+  out.outcode[slot] = ComputeOutcode(planes, clip);
+}
+
+}  // namespace
+
+void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                          const FramePlanes& planes, std::size_t begin, std::size_t end,
+                          ClipSpaceVertices& out) {
+  for (std::size_t i = begin; i < end; ++i) TransformInto(mesh, mvp, planes, i, i, out);
+}
+
+void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                           const FramePlanes& planes, std::size_t first, std::size_t count,
+                           ClipSpaceVertices& out) {
+  for (std::size_t j = 0; j < count; ++j) TransformInto(mesh, mvp, planes, first + j, j, out);
+}
+
+void TransformVertexList(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                         const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
+                         ClipSpaceVertices& out) {
+  const std::size_t n = mesh.num_vertices();
+  for (std::size_t j = 0; j < count; ++j) {
+    if (ids[j] < n) TransformInto(mesh, mvp, planes, ids[j], j, out);
   }
 }
 

@@ -79,21 +79,53 @@ struct SetupCounts {
   std::int64_t clipped = 0;
 };
 
+/// Screen position of one vertex, for the triangles of a batch that need no
+/// clipping: the snapped and unsnapped viewport position, window depth z/w
+/// and 1/w, exactly as setup computes them per fan piece. AoS: a corner
+/// reads all of it at once.
+struct ScreenPosition {
+  FixedPoint fixed;
+  double x = 0.0, y = 0.0, d = 0.0, inv_w = 0.0;
+};
+
+/// The vertices one batch uses, transformed by setup itself (scratch reused
+/// from batch to batch). A mesh in index order (grids, UV spheres, soups)
+/// references a narrow index window per batch, so slot = index - base
+/// transforms about one vertex per two triangles and never the whole mesh.
+/// When the window is wider than kWindowSlotsPerCorner slots per corner (a
+/// shuffled index buffer), every corner gets its own slot instead: at most 3
+/// transforms per triangle, still no whole-mesh array. Either way the
+/// arithmetic per vertex is TransformVertexRange's.
+struct VertexWindow {
+  ClipSpaceVertices clip;
+  std::vector<ScreenPosition> screen;  ///< valid where clip.outcode has no clip bit
+  std::size_t base = 0;
+  bool per_corner = false;
+};
+
+/// Window slots allowed per corner of the batch before setup switches to a
+/// slot per corner: a window is then at most 2x the per-corner work.
+inline constexpr std::size_t kWindowSlotsPerCorner = 2;
+
 /// Output of setting up a batch of triangles, with reusable scratch storage.
 struct SetupBatch {
   std::vector<RasterTriangle> triangles;
   SetupCounts counts;
   std::vector<geometry::ClipVertex> polygon, scratch;
+  VertexWindow window;
 };
 
-/// Where a batch comes from: triangles [begin, end) of `mesh`, whose
-/// vertices the vertex stage transformed into `vertices`. `where` names the
-/// scene and instance for error messages.
+/// Where a batch comes from: triangles [begin, end) of `mesh`. Either the
+/// vertex stage already transformed the whole mesh into `vertices`, or
+/// `vertices` is null and setup transforms the vertices the batch uses with
+/// `mvp` (the instance's projection · view · model) into the batch's window.
+/// `where` names the scene and instance for error messages.
 struct SetupSource {
   const scene::Mesh* mesh = nullptr;
   const ClipSpaceVertices* vertices = nullptr;
   std::size_t begin = 0, end = 0;
   const std::string* where = nullptr;
+  const glm::dmat4* mvp = nullptr;
 };
 
 /// Appends the set-up pieces of the source's triangles, in submission order,

@@ -1,6 +1,8 @@
-// Vertex stage: every vertex of an instance to clip space (P·V·M composed and
-// applied in double) and its outcode against the frustum and the guard band.
-// Setup reads only these arrays; nothing here depends on the triangles.
+// Vertex stage: vertices of an instance to clip space (P·V·M composed and
+// applied in double) and their outcodes against the frustum and the guard
+// band, either for the whole mesh or for the slots of one batch's window
+// (setup.h). The arithmetic per vertex is the same everywhere, so every
+// engine and every window size sees the same clip positions bit for bit.
 #pragma once
 
 #include <array>
@@ -80,5 +82,17 @@ void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out);
 void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
                           const FramePlanes& planes, std::size_t begin, std::size_t end,
                           ClipSpaceVertices& out);
+
+/// Transforms vertices first .. first + count - 1 of the mesh into slots
+/// 0 .. count - 1 of `out` (already sized for at least count slots).
+void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                           const FramePlanes& planes, std::size_t first, std::size_t count,
+                           ClipSpaceVertices& out);
+
+/// Transforms vertex ids[j] into slot j for j < count, skipping ids that are
+/// not below mesh.num_vertices() (setup reports those before reading them).
+void TransformVertexList(const scene::Mesh& mesh, const glm::dmat4& mvp,
+                         const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
+                         ClipSpaceVertices& out);
 
 }  // namespace tessera::raster::detail
