@@ -19,15 +19,10 @@ TileGrid MakeTileGrid(int width, int height, int tile_px) {
 
 namespace {
 
-// Calls fn(tile) for every tile the triangle's clamped pixel box touches.
-template <typename Fn>
-void ForEachTile(const TileGrid& grid, const RasterTriangle& t, Fn fn) {
-  if (t.px_min > t.px_max || t.py_min > t.py_max) return;  // box clamped away
-  const int tx0 = t.px_min / grid.tile_px, tx1 = t.px_max / grid.tile_px;
-  const int ty0 = t.py_min / grid.tile_px, ty1 = t.py_max / grid.tile_px;
-  for (int ty = ty0; ty <= ty1; ++ty) {
-    for (int tx = tx0; tx <= tx1; ++tx) fn(ty * grid.tiles_x + tx);
-  }
+TileRect TilesOf(const TileGrid& grid, const RasterTriangle& t) {
+  if (t.px_min > t.px_max || t.py_min > t.py_max) return TileRect{};  // box clamped away
+  return TileRect{t.px_min / grid.tile_px, t.px_max / grid.tile_px, t.py_min / grid.tile_px,
+                  t.py_max / grid.tile_px};
 }
 
 }  // namespace
@@ -36,17 +31,26 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
                   ChunkBins& bins) {
   const int num_tiles = grid.num_tiles();
   bins.begin.assign(static_cast<std::size_t>(num_tiles) + 1, 0);
-  for (const RasterTriangle& t : triangles) {
-    ForEachTile(grid, t, [&](int tile) { ++bins.begin[tile + 1]; });
+  bins.rects.resize(triangles.size());
+  std::uint32_t* count = bins.begin.data() + 1;
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    const TileRect r = TilesOf(grid, triangles[i]);
+    bins.rects[i] = r;
+    for (int ty = r.ty0; ty <= r.ty1; ++ty) {
+      for (int tx = r.tx0; tx <= r.tx1; ++tx) ++count[ty * grid.tiles_x + tx];
+    }
   }
   for (int tile = 0; tile < num_tiles; ++tile) bins.begin[tile + 1] += bins.begin[tile];
   bins.refs.resize(bins.begin[num_tiles]);
   // Fill with a running cursor per tile; begin[t] is restored afterwards by
   // shifting, which keeps one array instead of two.
   for (std::size_t i = 0; i < triangles.size(); ++i) {
-    ForEachTile(grid, triangles[i], [&](int tile) {
-      bins.refs[bins.begin[tile]++] = static_cast<std::uint32_t>(i);
-    });
+    const TileRect r = bins.rects[i];
+    for (int ty = r.ty0; ty <= r.ty1; ++ty) {
+      for (int tx = r.tx0; tx <= r.tx1; ++tx) {
+        bins.refs[bins.begin[ty * grid.tiles_x + tx]++] = static_cast<std::uint32_t>(i);
+      }
+    }
   }
   for (int tile = num_tiles; tile > 0; --tile) bins.begin[tile] = bins.begin[tile - 1];
   bins.begin[0] = 0;

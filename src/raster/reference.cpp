@@ -39,6 +39,7 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
     stats.timings_ms[key] += 0.0;
   }
   detail::SetupBatch batch;
+  batch.triangles.reserve(kBatchTriangles);  // one piece per unclipped triangle
   std::int64_t input = 0, written = 0;
   for (std::size_t i = 0; i < scene.instances.size(); ++i) {
     const scene::Instance& instance = scene.instances[i];

@@ -181,6 +181,11 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   PlanChunks(f, stats);
   ComposeMatrices(f);
   std::vector<ChunkState> states(std::min(kPassChunks, f.chunks.size()));
+  for (ChunkState& state : states) {
+    // One piece per triangle unless clipping fans it: no regrowth (and no
+    // copying of the pieces) in the common case.
+    state.batch.triangles.reserve(kChunkTriangles);
+  }
   std::vector<TileCounts> tile_counts(f.grid.num_tiles());
   SetupCounts counts;
   for (std::size_t first = 0; first < f.chunks.size(); first += kPassChunks) {

@@ -24,6 +24,12 @@ struct TileGrid {
 
 TileGrid MakeTileGrid(int width, int height, int tile_px);
 
+/// The tiles [tx0, tx1] × [ty0, ty1] a triangle's pixel box touches; empty
+/// (no rows, no columns) when the box was clamped away.
+struct TileRect {
+  std::int32_t tx0 = 0, tx1 = -1, ty0 = 0, ty1 = -1;
+};
+
 /// The bins of one chunk, CSR style: tile t's bin is
 /// refs[begin[t] .. begin[t + 1]), indices into the chunk's triangles in
 /// increasing (submission) order. Vectors keep their capacity across frames'
@@ -31,6 +37,10 @@ TileGrid MakeTileGrid(int width, int height, int tile_px);
 struct ChunkBins {
   std::vector<std::uint32_t> begin;
   std::vector<std::uint32_t> refs;
+  /// Scratch: each triangle's tile rectangle, found by the count pass and
+  /// replayed by the fill pass, so that the fill pass reads 16 bytes per
+  /// triangle instead of a RasterTriangle (~280 bytes).
+  std::vector<TileRect> rects;
 };
 
 /// Fills `bins` for `triangles` (a count pass, a prefix sum, a fill pass).
