@@ -95,16 +95,20 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
   window.base = lo <= hi ? lo : 0;
   const std::size_t slots = window.per_corner ? corners : span;
   ResizeClipSpaceVertices(slots, window.clip);
+  window.used.assign(slots, 0);
+  for (std::size_t j = 0; j < corners; ++j) {
+    if (ids[j] < num_vertices) window.used[window.per_corner ? j : ids[j] - window.base] = 1;
+  }
   if (window.per_corner) {
     TransformVertexList(mesh, *source.mvp, context.planes, ids, corners, window.clip);
   } else {
-    TransformVertexWindow(mesh, *source.mvp, context.planes, window.base, span, window.clip);
+    TransformVertexWindow(mesh, *source.mvp, context.planes, window.base, span,
+                          window.used.data(), window.clip);
   }
   window.screen.resize(slots);
   const ClipSpaceVertices& c = window.clip;
   for (std::size_t j = 0; j < slots; ++j) {
-    if (window.per_corner && ids[j] >= num_vertices) continue;  // slot never written
-    if (c.outcode[j] & kOutNeedsClip) continue;
+    if (!window.used[j] || (c.outcode[j] & kOutNeedsClip)) continue;  // never read
     window.screen[j] = Project(context, c.Position(j));
   }
   VertexView view;

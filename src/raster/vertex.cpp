@@ -92,8 +92,10 @@ void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
 
 void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
                            const FramePlanes& planes, std::size_t first, std::size_t count,
-                           ClipSpaceVertices& out) {
-  for (std::size_t j = 0; j < count; ++j) TransformInto(mesh, mvp, planes, first + j, j, out);
+                           const std::uint8_t* used, ClipSpaceVertices& out) {
+  for (std::size_t j = 0; j < count; ++j) {
+    if (used[j]) TransformInto(mesh, mvp, planes, first + j, j, out);
+  }
 }
 
 void TransformVertexList(const scene::Mesh& mesh, const glm::dmat4& mvp,

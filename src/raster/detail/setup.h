@@ -90,21 +90,24 @@ struct ScreenPosition {
 
 /// The vertices one batch uses, transformed by setup itself (scratch reused
 /// from batch to batch). A mesh in index order (grids, UV spheres, soups)
-/// references a narrow index window per batch, so slot = index - base
-/// transforms about one vertex per two triangles and never the whole mesh.
-/// When the window is wider than kWindowSlotsPerCorner slots per corner (a
-/// shuffled index buffer), every corner gets its own slot instead: at most 3
-/// transforms per triangle, still no whole-mesh array. Either way the
-/// arithmetic per vertex is TransformVertexRange's.
+/// references a narrow index window per batch: slot = index - base, and
+/// only slots some corner uses are transformed, so each vertex of the batch
+/// is transformed once and the whole mesh never is. When the window is wider
+/// than kWindowSlotsPerCorner slots per corner (a shuffled index buffer),
+/// every corner gets its own slot instead: at most 3 transforms per
+/// triangle, still no whole-mesh array. Either way the arithmetic per vertex
+/// is TransformVertexRange's.
 struct VertexWindow {
   ClipSpaceVertices clip;
-  std::vector<ScreenPosition> screen;  ///< valid where clip.outcode has no clip bit
+  std::vector<ScreenPosition> screen;  ///< valid where used and clip.outcode has no clip bit
+  std::vector<std::uint8_t> used;      ///< per slot: some corner of the batch reads it
   std::size_t base = 0;
   bool per_corner = false;
 };
 
 /// Window slots allowed per corner of the batch before setup switches to a
-/// slot per corner: a window is then at most 2x the per-corner work.
+/// slot per corner: the window's scratch (and its used-mask pass) then stay
+/// within 2x the per-corner arrays.
 inline constexpr std::size_t kWindowSlotsPerCorner = 2;
 
 /// Output of setting up a batch of triangles, with reusable scratch storage.

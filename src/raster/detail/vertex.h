@@ -83,11 +83,12 @@ void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
                           const FramePlanes& planes, std::size_t begin, std::size_t end,
                           ClipSpaceVertices& out);
 
-/// Transforms vertices first .. first + count - 1 of the mesh into slots
-/// 0 .. count - 1 of `out` (already sized for at least count slots).
+/// Transforms vertex first + j of the mesh into slot j of `out` (already
+/// sized for at least count slots) for each j < count with used[j] != 0;
+/// other slots are left as they are.
 void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
                            const FramePlanes& planes, std::size_t first, std::size_t count,
-                           ClipSpaceVertices& out);
+                           const std::uint8_t* used, ClipSpaceVertices& out);
 
 /// Transforms vertex ids[j] into slot j for j < count, skipping ids that are
 /// not below mesh.num_vertices() (setup reports those before reading them).
