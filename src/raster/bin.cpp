@@ -19,9 +19,9 @@ TileGrid MakeTileGrid(int width, int height, int tile_px) {
 
 namespace {
 
-TileRect TilesOf(const TileGrid& grid, const RasterTriangle& t) {
-  if (t.px_min > t.px_max || t.py_min > t.py_max) return TileRect{};  // box clamped away
-  return TileRect{t.px_min / grid.tile_px, t.px_max / grid.tile_px, t.py_min / grid.tile_px,
+TileSpan TilesOf(const TileGrid& grid, const RasterTriangle& t) {
+  if (t.px_min > t.px_max || t.py_min > t.py_max) return TileSpan{};  // box clamped away
+  return TileSpan{t.px_min / grid.tile_px, t.px_max / grid.tile_px, t.py_min / grid.tile_px,
                   t.py_max / grid.tile_px};
 }
 
@@ -34,7 +34,7 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   bins.rects.resize(triangles.size());
   std::uint32_t* count = bins.begin.data() + 1;
   for (std::size_t i = 0; i < triangles.size(); ++i) {
-    const TileRect r = TilesOf(grid, triangles[i]);
+    const TileSpan r = TilesOf(grid, triangles[i]);
     bins.rects[i] = r;
     for (int ty = r.ty0; ty <= r.ty1; ++ty) {
       for (int tx = r.tx0; tx <= r.tx1; ++tx) ++count[ty * grid.tiles_x + tx];
@@ -45,7 +45,7 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   // Fill with a running cursor per tile; begin[t] is restored afterwards by
   // shifting, which keeps one array instead of two.
   for (std::size_t i = 0; i < triangles.size(); ++i) {
-    const TileRect r = bins.rects[i];
+    const TileSpan r = bins.rects[i];
     for (int ty = r.ty0; ty <= r.ty1; ++ty) {
       for (int tx = r.tx0; tx <= r.tx1; ++tx) {
         bins.refs[bins.begin[ty * grid.tiles_x + tx]++] = static_cast<std::uint32_t>(i);

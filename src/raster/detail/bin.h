@@ -26,7 +26,7 @@ TileGrid MakeTileGrid(int width, int height, int tile_px);
 
 /// The tiles [tx0, tx1] × [ty0, ty1] a triangle's pixel box touches; empty
 /// (no rows, no columns) when the box was clamped away.
-struct TileRect {
+struct TileSpan {
   std::int32_t tx0 = 0, tx1 = -1, ty0 = 0, ty1 = -1;
 };
 
@@ -40,7 +40,7 @@ struct ChunkBins {
   /// Scratch: each triangle's tile rectangle, found by the count pass and
   /// replayed by the fill pass, so that the fill pass reads 16 bytes per
   /// triangle instead of a RasterTriangle (~280 bytes).
-  std::vector<TileRect> rects;
+  std::vector<TileSpan> rects;
 };
 
 /// Fills `bins` for `triangles` (a count pass, a prefix sum, a fill pass).
