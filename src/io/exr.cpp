@@ -219,40 +219,36 @@ ExrImage ReadFile(const std::filesystem::path& path) {
   return image;
 }
 
-}  // namespace
-
-void WriteExr(const std::filesystem::path& path, const Image& color,
-              const VisibilityBuffer& buffer) {
-  const std::string where = path.string();
-  CheckSizes(where, color, buffer);
-  ExrPlanes planes = GatherPlanes(color, buffer);
+// Writes the planes to a temporary beside `path`, then renames it over `path`.
+void WritePlanesAtomically(const std::filesystem::path& path, ExrPlanes& planes, int width,
+                           int height) {
   WriteFileAtomically(path, [&](const std::filesystem::path& tmp) {
     try {
-      WritePlanes(tmp, planes, color.width, color.height);
+      WritePlanes(tmp, planes, width, height);
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
       // Iex::BaseExc derives from std::exception; its text names the
       // temporary, so the message leads with the file the caller asked for.
-      Fail(where, std::string("cannot write OpenEXR: ") + e.what());
+      Fail(path.string(), std::string("cannot write OpenEXR: ") + e.what());
     }
   });
 }
 
+}  // namespace
+
+void WriteExr(const std::filesystem::path& path, const Image& color,
+              const VisibilityBuffer& buffer) {
+  CheckSizes(path.string(), color, buffer);
+  ExrPlanes planes = GatherPlanes(color, buffer);
+  WritePlanesAtomically(path, planes, color.width, color.height);
+}
+
 void WriteExr(const std::filesystem::path& path, const Image& color,
               const FragmentBuffer& fragments) {
-  const std::string where = path.string();
-  CheckFragmentSizes(where, color, fragments);
+  CheckFragmentSizes(path.string(), color, fragments);
   ExrPlanes planes = GatherFragmentPlanes(color, fragments);
-  WriteFileAtomically(path, [&](const std::filesystem::path& tmp) {
-    try {
-      WritePlanes(tmp, planes, color.width, color.height);
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      Fail(where, std::string("cannot write OpenEXR: ") + e.what());
-    }
-  });
+  WritePlanesAtomically(path, planes, color.width, color.height);
 }
 
 ExrImage ReadExr(const std::filesystem::path& path) {

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <string_view>
+#include <type_traits>
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -34,32 +35,39 @@ T Load(const unsigned char* p) {
   return value;
 }
 
+// Calls convert(value) on the value of `type` at p, loaded as its own C++
+// type: the one switch over PlyType that LoadReal and LoadInteger share.
+template <bool kSwap, typename Convert>
+auto LoadAs(const unsigned char* p, PlyType type, Convert convert) {
+  switch (type) {
+    case PlyType::kInt8: return convert(Load<kSwap, std::int8_t>(p));
+    case PlyType::kUint8: return convert(Load<kSwap, std::uint8_t>(p));
+    case PlyType::kInt16: return convert(Load<kSwap, std::int16_t>(p));
+    case PlyType::kUint16: return convert(Load<kSwap, std::uint16_t>(p));
+    case PlyType::kInt32: return convert(Load<kSwap, std::int32_t>(p));
+    case PlyType::kUint32: return convert(Load<kSwap, std::uint32_t>(p));
+    case PlyType::kFloat32: return convert(Load<kSwap, float>(p));
+    case PlyType::kFloat64: return convert(Load<kSwap, double>(p));
+  }
+  return convert(std::int8_t{0});
+}
+
 template <bool kSwap>
 double LoadReal(const unsigned char* p, PlyType type) {
-  switch (type) {
-    case PlyType::kInt8: return Load<kSwap, std::int8_t>(p);
-    case PlyType::kUint8: return Load<kSwap, std::uint8_t>(p);
-    case PlyType::kInt16: return Load<kSwap, std::int16_t>(p);
-    case PlyType::kUint16: return Load<kSwap, std::uint16_t>(p);
-    case PlyType::kInt32: return Load<kSwap, std::int32_t>(p);
-    case PlyType::kUint32: return Load<kSwap, std::uint32_t>(p);
-    case PlyType::kFloat32: return Load<kSwap, float>(p);
-    case PlyType::kFloat64: return Load<kSwap, double>(p);
-  }
-  return 0.0;
+  return LoadAs<kSwap>(p, type, [](auto v) { return static_cast<double>(v); });
 }
 
 template <bool kSwap>
 std::int64_t LoadInteger(const unsigned char* p, PlyType type) {
-  switch (type) {
-    case PlyType::kInt8: return Load<kSwap, std::int8_t>(p);
-    case PlyType::kUint8: return Load<kSwap, std::uint8_t>(p);
-    case PlyType::kInt16: return Load<kSwap, std::int16_t>(p);
-    case PlyType::kUint16: return Load<kSwap, std::uint16_t>(p);
-    case PlyType::kInt32: return Load<kSwap, std::int32_t>(p);
-    case PlyType::kUint32: return Load<kSwap, std::uint32_t>(p);
-    default: return 0;  // item types of index lists are checked to be integers
-  }
+  return LoadAs<kSwap>(p, type, [](auto v) -> std::int64_t {
+    // Item and count types of index lists are checked to be integers, so a
+    // real type here is never reached; it reads as 0 as before.
+    if constexpr (std::is_integral_v<decltype(v)>) {
+      return v;
+    } else {
+      return 0;
+    }
+  });
 }
 
 template <bool kSwap>
