@@ -105,23 +105,6 @@ detail::Hit EntryAt(const SurfaceLists& l, std::size_t i, std::ptrdiff_t k) {
   return {l.mesh_id[j], l.prim_id[j]};
 }
 
-void CountClass(SampleClass c, Report& report) {
-  switch (c) {
-    case SampleClass::kAgree:
-      ++report.agree;
-      break;
-    case SampleClass::kEdge:
-      ++report.edge;
-      break;
-    case SampleClass::kDepthTie:
-      ++report.depth_tie;
-      break;
-    case SampleClass::kUnexplained:
-      ++report.unexplained;
-      break;
-  }
-}
-
 // Classifies every sample; returns per pixel the number of differing samples.
 std::vector<int> CompareCoverage(const SurfaceLists& a, const SurfaceLists& t,
                                  const scene::Scene& scene, const RenderOptions& options,
@@ -147,7 +130,7 @@ std::vector<int> CompareCoverage(const SurfaceLists& a, const SurfaceLists& t,
       report.classes[i] = detail::ClassifyMismatch(cache, options, s, EntryAt(a, i, k),
                                                    EntryAt(t, i, k));
     }
-    CountClass(report.classes[i], report);
+    detail::CountClass(report.classes[i], report);
   }
   return differing;
 }

@@ -124,19 +124,7 @@ Report CompareBuffers(const VisibilityBuffer& raster, const VisibilityBuffer& tr
     report.classes[i] = detail::ClassifyMismatch(cache, options, s, a, b);
   }
   report.agree = report.samples - static_cast<std::int64_t>(mismatches.size());
-  for (const std::size_t i : mismatches) {
-    switch (report.classes[i]) {
-      case SampleClass::kEdge:
-        ++report.edge;
-        break;
-      case SampleClass::kDepthTie:
-        ++report.depth_tie;
-        break;
-      default:
-        ++report.unexplained;
-        break;
-    }
-  }
+  for (const std::size_t i : mismatches) detail::CountClass(report.classes[i], report);
   return report;
 }
 

@@ -115,30 +115,16 @@ void TraceTile(const TraceJob& job, int tx, int ty) {
   }
 }
 
-void ValidatePattern(const SamplePattern& pattern) {
-  if (pattern.offsets.empty()) Fail("truth", "the sample pattern has no samples");
-  for (const glm::dvec2& o : pattern.offsets) {
-    if (!(o.x >= 0.0 && o.x < 1.0 && o.y >= 0.0 && o.y < 1.0)) {
-      Fail("truth", "sample offsets must lie in [0,1)²");
-    }
-  }
-}
-
 }  // namespace
 
 void Tracer::Trace(const SamplePattern& pattern, bool cull_backfaces, VisibilityBuffer& out,
                    Stats& stats) {
-  ValidatePattern(pattern);
+  Impl::ValidatePattern(pattern);
   ScopedTimer timer(stats, "truth.trace");
   const scene::Scene& scene = impl_->scene;
   out.Reset(scene.width, scene.height, pattern, impl_->options.depth);
-  detail::Cull cull = detail::Cull::kNone;
-  if (cull_backfaces) {
-    cull = impl_->options.front_face == FrontFace::kCcw ? detail::Cull::kKeepCcw
-                                                        : detail::Cull::kKeepCw;
-  }
-  bool needs_filter = cull != detail::Cull::kNone;
-  for (const detail::GeometryView& v : impl_->views) needs_filter = needs_filter || v.any_flags();
+  const detail::Cull cull = impl_->CullRule(cull_backfaces);
+  const bool needs_filter = impl_->NeedsFilter(cull);
   const TraceJob job{impl_->rtc_scene.get(),
                      &impl_->frame,
                      scene.camera.near,

@@ -194,12 +194,7 @@ void Gather(const LayerJob& job, const std::vector<Band>& bands, LayerBuffer& ou
 
 void Tracer::TraceLayers(const SamplePattern& pattern, bool cull_backfaces, LayerBuffer& out,
                          Stats& stats) {
-  if (pattern.offsets.empty()) Fail("truth", "the sample pattern has no samples");
-  for (const glm::dvec2& o : pattern.offsets) {
-    if (!(o.x >= 0.0 && o.x < 1.0 && o.y >= 0.0 && o.y < 1.0)) {
-      Fail("truth", "sample offsets must lie in [0,1)²");
-    }
-  }
+  Impl::ValidatePattern(pattern);
   ScopedTimer timer(stats, "truth.layers");
   const scene::Scene& scene = impl_->scene;
   out = LayerBuffer{};
@@ -211,13 +206,8 @@ void Tracer::TraceLayers(const SamplePattern& pattern, bool cull_backfaces, Laye
   for (std::size_t i = 0; i < opaque.size(); ++i) {
     opaque[i] = scene.instances[i].material.opacity >= 1.0f ? 1 : 0;
   }
-  detail::Cull cull = detail::Cull::kNone;
-  if (cull_backfaces) {
-    cull = impl_->options.front_face == FrontFace::kCcw ? detail::Cull::kKeepCcw
-                                                        : detail::Cull::kKeepCw;
-  }
-  bool needs_filter = cull != detail::Cull::kNone;
-  for (const detail::GeometryView& v : impl_->views) needs_filter = needs_filter || v.any_flags();
+  const detail::Cull cull = impl_->CullRule(cull_backfaces);
+  const bool needs_filter = impl_->NeedsFilter(cull);
   const LayerJob job{impl_->rtc_scene.get(), &impl_->frame, scene.camera.near,
                      scene.camera.far,       &pattern,      &impl_->pieces,
                      impl_->views.data(),    &opaque,       cull,

@@ -23,23 +23,13 @@ namespace {
 
 constexpr int kPatterns[] = {1, 2, 4, 8, 16, 32, 64};
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
-
 // n random triangles in front of the camera over `instances` instances; odd
 // instances get opacity `alpha`, even ones stay opaque.
 scene::Scene RandomSoup(std::uint64_t seed, int n, double size, int side, int instances,
                         float alpha) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(side, side, Camera90());
+  scene::Scene s = testing::MakeScene(side, side, testing::Camera90());
   for (int i = 0; i < instances; ++i) {
     scene::Mesh m;
     for (int t = 0; t < n / instances; ++t) {
@@ -241,7 +231,7 @@ TEST(ABuffer, AbuttingTrianglesOfOneMeshCoverEverySampleOnce) {
     for (float alpha : {1.0f, 0.5f}) {
       // A quad split along a random diagonal-ish interior point fan: four
       // triangles sharing the centre, covering the square [-2, 2]² at z = -3.
-      scene::Scene s = testing::MakeScene(32, 32, Camera90());
+      scene::Scene s = testing::MakeScene(32, 32, testing::Camera90());
       scene::Mesh m;
       const glm::dvec3 c(u(rng), u(rng), -3.0);
       const glm::dvec3 q[4] = {{-2, -2, -3}, {2, -2, -3}, {2, 2, -3}, {-2, 2, -3}};
@@ -298,7 +288,7 @@ TEST(ABuffer, FullOpaqueFragmentCullsDeeperFragments) {
   EXPECT_EQ(slots[1].prim_id, 0u);
 
   // Frame level: an opaque wall in front of transparent and opaque layers.
-  scene::Scene s = testing::MakeScene(16, 16, Camera90());
+  scene::Scene s = testing::MakeScene(16, 16, testing::Camera90());
   for (double z : {-2.0, -4.0, -6.0, -8.0}) {
     scene::Mesh m;
     testing::AddTriangle(m, {-20, -20, z}, {20, -20, z}, {0, 20, z});
@@ -313,7 +303,7 @@ TEST(ABuffer, FullOpaqueFragmentCullsDeeperFragments) {
 }
 
 TEST(ABuffer, ThousandLayersStayWithinBudgetAndReportTheApproximation) {
-  scene::Scene s = testing::MakeScene(4, 4, Camera90());
+  scene::Scene s = testing::MakeScene(4, 4, testing::Camera90());
   scene::Mesh m;
   for (int k = 0; k < 1000; ++k) {
     const double z = -1.0 - 0.007 * k;

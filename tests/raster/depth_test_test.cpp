@@ -17,16 +17,6 @@ namespace {
 
 constexpr int kSize = 64;
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
-
 // A quad facing the camera at view depth w covering NDC x in [x0, x1] and
 // the full height (fov 90, aspect 1: NDC x = X / w).
 scene::Mesh Quad(double w, double x0, double x1) {
@@ -40,7 +30,7 @@ scene::Mesh Quad(double w, double x0, double x1) {
 
 // Near quad over NDC x [-1, 0.2] and far quad over [-0.2, 1], in `near_first` order.
 scene::Scene TwoQuads(bool near_first) {
-  scene::Scene s = testing::MakeScene(kSize, kSize, Camera90());
+  scene::Scene s = testing::MakeScene(kSize, kSize, testing::Camera90());
   const scene::Mesh near_quad = Quad(2.0, -1.5, 0.2), far_quad = Quad(4.0, -0.2, 1.5);
   testing::AddInstance(s, near_first ? near_quad : far_quad, glm::dmat4(1.0));
   testing::AddInstance(s, near_first ? far_quad : near_quad, glm::dmat4(1.0));
@@ -123,7 +113,7 @@ TEST(RasterDepthTest, LaterQuadOverwritesOnlyWithoutTheDepthTest) {
 TEST(RasterDepthTest, WritesEveryCoveredSampleOnRandomSoups) {
   std::mt19937_64 rng(31);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(90, 60, Camera90());
+  scene::Scene s = testing::MakeScene(90, 60, testing::Camera90());
   scene::Mesh m;
   for (int t = 0; t < 3000; ++t) {
     const glm::dvec3 c(u(rng) * 6, u(rng) * 4, -5 + 4.4 * u(rng));

@@ -15,16 +15,6 @@
 namespace tessera::raster {
 namespace {
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
-
 // `occluders` large triangles near the camera, then `n` smaller ones behind
 // and around them (some crossing the occluders' depth), then copies of the
 // first occluders (depth ties with samples already written), in that order
@@ -34,7 +24,7 @@ scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_t
                            double scale = 1.0) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(96, 64, Camera90());
+  scene::Scene s = testing::MakeScene(96, 64, testing::Camera90());
   scene::Mesh front, back;
   for (int t = 0; t < occluders; ++t) {
     const glm::dvec3 c(u(rng) * 2.0, u(rng) * 1.5, -2.5 + 0.5 * u(rng));

@@ -17,17 +17,6 @@ namespace {
 
 using testing::CameraRays;
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.up = glm::dvec3(0, 1, 0);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 50.0;
-  return c;
-}
-
 // A triangle given by screen positions (pixels, y down) at view depth w.
 void AddScreenTriangle(scene::Mesh& m, const CameraRays& cam, glm::dvec2 a, glm::dvec2 b,
                        glm::dvec2 c, double w) {
@@ -45,7 +34,7 @@ struct CullScene {
 // a, b, c with b to the right of a and c below is clockwise as displayed.
 CullScene MakeCullScene() {
   CullScene cs;
-  cs.scene = testing::MakeScene(64, 48, Camera90());
+  cs.scene = testing::MakeScene(64, 48, testing::Camera90(50.0));
   const CameraRays cam(cs.scene);
   scene::Mesh m;
   for (int i = 0; i < 4; ++i, ++cs.front) {  // counter-clockwise on screen: front
@@ -162,7 +151,7 @@ void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) 
 scene::Scene RandomSoup(std::uint64_t seed, int n) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(72, 40, Camera90());
+  scene::Scene s = testing::MakeScene(72, 40, testing::Camera90(50.0));
   scene::Mesh m;
   for (int t = 0; t < n; ++t) {
     const glm::dvec3 c(u(rng) * 8, u(rng) * 5, -6 + 5.5 * u(rng));
@@ -235,7 +224,7 @@ TEST(Raster, OutputIsDeterministic) {
 scene::Scene SeparatedPlanes(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(64, 48, Camera90());
+  scene::Scene s = testing::MakeScene(64, 48, testing::Camera90(50.0));
   s.camera.near = 0.1;
   s.camera.far = 100.0;
   std::vector<double> depths = {2, 3.5, 5, 7, 9, 12, 16, 20};
@@ -272,7 +261,7 @@ TEST(Raster, DepthFormatsAgreeOnSeparatedSurfaces) {
 }
 
 TEST(Raster, DepthTiesKeepTheEarlierTriangle) {
-  scene::Scene s = testing::MakeScene(48, 32, Camera90());
+  scene::Scene s = testing::MakeScene(48, 32, testing::Camera90(50.0));
   scene::Mesh m;
   testing::AddTriangle(m, {-3, -2, -4}, {3, -1, -6}, {0, 3, -5});
   testing::AddTriangle(m, {-3, -2, -4}, {3, -1, -6}, {0, 3, -5});  // prim 1 == prim 0
@@ -300,7 +289,7 @@ TEST(Raster, U16QuantizationTieKeepsTheEarlierSurface) {
   // Two fronto-parallel quads 1e-4 apart at w = 10, the farther submitted
   // first. u16 stores both at the same level, so the farther one stays;
   // f32-reversed resolves them and the nearer one wins.
-  scene::Scene s = testing::MakeScene(32, 24, Camera90());
+  scene::Scene s = testing::MakeScene(32, 24, testing::Camera90(50.0));
   s.camera.near = 0.1;
   s.camera.far = 100.0;
   // Pick w_near well inside a quantization level (the 1e-4 step moves d by
@@ -344,7 +333,7 @@ void ExpectError(const scene::Scene& s, const RenderOptions& options,
 }
 
 TEST(Raster, RejectsBadOptionsAndInput) {
-  scene::Scene s = testing::MakeScene(64, 48, Camera90());
+  scene::Scene s = testing::MakeScene(64, 48, testing::Camera90(50.0));
   s.source = "bad.json";
   scene::Mesh m;
   testing::AddTriangle(m, {-1, -1, -3}, {1, -1, -3}, {0, 1, -3});
@@ -381,7 +370,7 @@ TEST(Raster, RejectsBadOptionsAndInput) {
 }
 
 TEST(Raster, UnusedNonFiniteVertexIsHarmless) {
-  scene::Scene s = testing::MakeScene(32, 24, Camera90());
+  scene::Scene s = testing::MakeScene(32, 24, testing::Camera90(50.0));
   scene::Mesh m;
   testing::AddTriangle(m, {-1, -1, -3}, {1, -1, -3}, {0, 1, -3});
   m.x.push_back(std::numeric_limits<float>::infinity());

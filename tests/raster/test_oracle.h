@@ -19,6 +19,18 @@
 
 namespace tessera::raster::testing {
 
+/// The raster tests' camera: at the origin looking down -z, 90° vertical
+/// field of view (so NDC x, y = view x, y / w), near 0.5, far `far`.
+inline scene::Camera Camera90(double far = 9.0) {
+  scene::Camera c;
+  c.eye = glm::dvec3(0.0);
+  c.target = glm::dvec3(0, 0, -1);
+  c.fov_y_deg = 90.0;
+  c.near = 0.5;
+  c.far = far;
+  return c;
+}
+
 /// A scene with one camera and no meshes.
 inline scene::Scene MakeScene(int width, int height, const scene::Camera& camera) {
   scene::Scene s;

@@ -22,23 +22,13 @@ namespace {
 
 const std::filesystem::path kScenes = std::filesystem::path(TESSERA_SOURCE_DIR) / "scenes";
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
-
 // n random triangles of size `size` around the view, some crossing its
 // borders, the near or the far plane, split over `instances` instances.
 scene::Scene RandomSoup(std::uint64_t seed, int n, double size, int width, int height,
                         int instances = 1) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(width, height, Camera90());
+  scene::Scene s = testing::MakeScene(width, height, testing::Camera90());
   for (int i = 0; i < instances; ++i) {
     scene::Mesh m;
     for (int t = 0; t < n / instances; ++t) {

@@ -37,8 +37,18 @@ struct Hit {
 };
 
 /// Classifies a mismatching sample at screen position `s`: edge before
-/// depth tie before unexplained.
+/// depth tie before unexplained (never agree).
 SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options, glm::dvec2 s,
                              Hit raster, Hit truth);
+
+/// Adds one sample of class `c` to the report's count of that class.
+inline void CountClass(SampleClass c, Report& report) {
+  switch (c) {
+    case SampleClass::kAgree: ++report.agree; break;
+    case SampleClass::kEdge: ++report.edge; break;
+    case SampleClass::kDepthTie: ++report.depth_tie; break;
+    case SampleClass::kUnexplained: ++report.unexplained; break;
+  }
+}
 
 }  // namespace tessera::compare::detail

@@ -32,6 +32,29 @@ struct Tracer::Impl {
   // Adds instance i's triangles and its pieces, and their filter views.
   void AttachInstance(std::size_t i);
 
+  /// Rays start inside their pixel: every offset in [0,1)², at least one.
+  static void ValidatePattern(const SamplePattern& pattern) {
+    if (pattern.offsets.empty()) Fail("truth", "the sample pattern has no samples");
+    for (const glm::dvec2& o : pattern.offsets) {
+      if (!(o.x >= 0.0 && o.x < 1.0 && o.y >= 0.0 && o.y < 1.0)) {
+        Fail("truth", "sample offsets must lie in [0,1)²");
+      }
+    }
+  }
+  /// The filter's facing rule: keep the options' front faces when culling.
+  detail::Cull CullRule(bool cull_backfaces) const {
+    if (!cull_backfaces) return detail::Cull::kNone;
+    return options.front_face == FrontFace::kCcw ? detail::Cull::kKeepCcw
+                                                 : detail::Cull::kKeepCw;
+  }
+  /// Rays need the intersection filter to cull or when any geometry has
+  /// replaced (split) or recheck triangles.
+  bool NeedsFilter(detail::Cull cull) const {
+    bool needs = cull != detail::Cull::kNone;
+    for (const detail::GeometryView& v : views) needs = needs || v.any_flags();
+    return needs;
+  }
+
   const scene::Scene& scene;
   RenderOptions options;
   detail::RayFrame frame;
