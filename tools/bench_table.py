@@ -51,6 +51,9 @@ def machine_lines(data):
         f"- Date {m.get('date', '?')}, commit {m.get('commit', '?')}, `{m.get('mode', '?')}` "
         f"mode, {m.get('repetitions', '?')} repetition(s) per case (tables show the fastest).",
     ]
+    if m.get("only", "").strip():
+        lines.append(f"- This run reran only {', '.join(m['only'].split())}; the other "
+                     "binaries' results are from an earlier run (their JSON is kept as it was).")
     loads = data.load_averages()
     if loads:
         worst = max(loads)
