@@ -63,6 +63,7 @@ RenderOptions Options(const benchmark::State& state, Engine engine) {
   RenderOptions options;
   options.engine = engine;
   options.threads = static_cast<int>(state.range(1));
+  options.cull = bench::CullSet();
   return options;
 }
 

@@ -24,6 +24,7 @@ void BM_Raster(benchmark::State& state, const std::string& workload, int threads
   RenderOptions options;
   options.threads = threads;
   options.tile_px = tile_px;
+  options.cull = bench::CullSet();
   bench::RunFrames(state, api::Renderer(options), s);
 }
 

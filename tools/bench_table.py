@@ -80,7 +80,8 @@ def peers_section(data):
     out = ["## End to end, 1920×1080, against peers (peers_bench)", "",
            "One sample per pixel at the pixel centre, canonical cameras (WORKLOADS.md), "
            "wall-clock time per frame. tessera: api::Renderer::Render (+ shade::Shade for "
-           "flat), tiled engine, cull frustum. Embree: rtcIntersect16 with the coherent "
+           "flat), tiled engine, cull "
+           f"{data.machine.get('cull') or 'frustum'} (Embree and llvmpipe do not cull). Embree: rtcIntersect16 with the coherent "
            "context flag, robust scene, one primary ray per pixel; the BVH build is timed on "
            "its own. llvmpipe: glClear + glDrawElements + glFinish into a 1920×1080 FBO, "
            "OpenGL 3.3 core on EGL surfaceless, upload excluded, LP_NUM_THREADS threads. "

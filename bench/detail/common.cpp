@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #if defined(__GLIBC__)
@@ -47,6 +48,18 @@ std::vector<int> ThreadList() {
   }
   std::sort(threads.begin(), threads.end());
   return threads;
+}
+
+std::uint32_t CullSet() {
+  const char* env = std::getenv("TESSERA_BENCH_CULL");
+  if (!env || !*env) return RenderOptions{}.cull;
+  const std::optional<std::uint32_t> cull = ParseCull(env);
+  if (!cull) {
+    Fail("TESSERA_BENCH_CULL", std::string("'") + env +
+                                   "' is not none or a comma-separated set of "
+                                   "frustum,backface,small,occlusion");
+  }
+  return *cull;
 }
 
 int MaxThreads() { return ThreadList().back(); }
@@ -219,6 +232,7 @@ int Main(int argc, char** argv, const char* binary, const std::function<void()>&
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   try {
+    CullSet();  // a malformed TESSERA_BENCH_CULL fails here, before any case runs
     add();
   } catch (const Error& e) {
     std::fprintf(stderr, "%s: %s\n", binary, e.what());

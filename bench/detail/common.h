@@ -28,6 +28,12 @@ Mode RunMode();
 /// malformed list.
 std::vector<int> ThreadList();
 
+/// The cull set of the end-to-end and scaling frames (environment
+/// TESSERA_BENCH_CULL, `none` or a comma-separated set of
+/// frustum,backface,small,occlusion as for `tessera render --cull`; default
+/// frustum). Throws Error naming the variable on a malformed set.
+std::uint32_t CullSet();
+
 /// The largest entry of ThreadList(): the count single-point cases use.
 int MaxThreads();
 
