@@ -53,17 +53,6 @@ VisibilityBuffer Render(const scene::Scene& s, Engine engine, bool depth_test,
   return vis;
 }
 
-void ExpectIdentical(const VisibilityBuffer& a, const VisibilityBuffer& b) {
-  ASSERT_EQ(a.num_samples(), b.num_samples());
-  for (std::size_t i = 0; i < a.num_samples(); ++i) {
-    ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
-    ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]));
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]));
-  }
-}
 
 // Which quad the pixel centre at column x lies in: -1 none decided (within
 // a margin of an edge), else bit 0 near quad, bit 1 far quad.
@@ -106,7 +95,7 @@ TEST(RasterDepthTest, LaterQuadOverwritesOnlyWithoutTheDepthTest) {
       }
     }
     EXPECT_GT(overlap, 6 * kSize);
-    ExpectIdentical(untested, Render(s, Engine::kTiled, false));
+    testing::ExpectSameVisibility(untested, Render(s, Engine::kTiled, false));
   }
 }
 
@@ -166,7 +155,7 @@ TEST(RasterDepthTest, WritesEveryCoveredSampleOnRandomSoups) {
         RasterizeReference(s, tiled_options, pattern, a, sa);
         RasterizeTiled(s, tiled_options, pattern, b, sb);
         SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile));
-        ExpectIdentical(a, b);
+        testing::ExpectSameVisibility(a, b);
         EXPECT_EQ(sa.counts.at("samples.written"), sb.counts.at("samples.written"));
       }
     }

@@ -45,17 +45,6 @@ scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_t
   return s;
 }
 
-void ExpectIdentical(const VisibilityBuffer& a, const VisibilityBuffer& b) {
-  ASSERT_EQ(a.num_samples(), b.num_samples());
-  for (std::size_t i = 0; i < a.num_samples(); ++i) {
-    ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
-    ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]));
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]));
-  }
-}
 
 // Renders with and without occlusion culling (tiled) and the reference;
 // returns the blocks the hierarchical depth rejected (blocks of the descent
@@ -69,8 +58,8 @@ std::int64_t ExpectOcclusionChangesNothing(const scene::Scene& s, RenderOptions 
   RasterizeTiled(s, options, pattern, without, without_stats);
   options.cull |= kCullOcclusion;
   RasterizeTiled(s, options, pattern, with, with_stats);
-  ExpectIdentical(reference, without);
-  ExpectIdentical(without, with);
+  testing::ExpectSameVisibility(reference, without);
+  testing::ExpectSameVisibility(without, with);
   EXPECT_EQ(with_stats.counts.at("samples.written"), reference_stats.counts.at("samples.written"));
   EXPECT_EQ(without_stats.counts.at("blocks.rejected_hiz"), 0);
   // A block the depth rejects is one the edges did not: the blocks that
@@ -161,7 +150,7 @@ TEST(RasterHiZ, OffWithoutTheDepthTest) {
   Stats reference_stats, tiled_stats;
   RasterizeReference(s, options, SamplePattern::Center(), reference, reference_stats);
   RasterizeTiled(s, options, SamplePattern::Center(), tiled, tiled_stats);
-  ExpectIdentical(reference, tiled);
+  testing::ExpectSameVisibility(reference, tiled);
   EXPECT_EQ(tiled_stats.counts.at("blocks.rejected_hiz"), 0);
 }
 

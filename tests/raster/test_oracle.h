@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -12,12 +13,30 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+#include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "core/core.h"
 #include "scene/scene.h"
 
 namespace tessera::raster::testing {
+
+/// Asserts that two visibility buffers hold the same samples bit for bit
+/// (bit patterns, so that -0 against +0 or NaN payloads would show).
+inline void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) {
+  ASSERT_EQ(a.num_samples(), b.num_samples());
+  ASSERT_EQ(a.width, b.width);
+  for (std::size_t i = 0; i < a.num_samples(); ++i) {
+    ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
+    ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
+        << "sample " << i;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]))
+        << "sample " << i;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]))
+        << "sample " << i;
+  }
+}
 
 /// The raster tests' camera: at the origin looking down -z, 90° vertical
 /// field of view (so NDC x, y = view x, y / w), near 0.5, far `far`.

@@ -41,19 +41,6 @@ scene::Mesh RandomTriangles(std::mt19937_64& rng, int n, double size) {
   return m;
 }
 
-void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) {
-  ASSERT_EQ(a.num_samples(), b.num_samples());
-  for (std::size_t i = 0; i < a.num_samples(); ++i) {
-    ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
-    ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]))
-        << "sample " << i;
-  }
-}
 
 // The isa names this CPU and build run (the portable one always).
 std::vector<std::string> RunnableIsas() {
@@ -81,7 +68,7 @@ Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
   Stats reference_stats, tiled_stats;
   RasterizeReference(s, options, pattern, reference, reference_stats);
   RasterizeTiled(s, options, pattern, tiled, tiled_stats);
-  ExpectSameVisibility(reference, tiled);
+  testing::ExpectSameVisibility(reference, tiled);
   EXPECT_EQ(tiled_stats.counts.at("samples.written"), reference_stats.counts.at("samples.written"));
   return tiled_stats;
 }

@@ -50,21 +50,6 @@ void ExpectSameCounts(const Stats& reference, const Stats& tiled) {
   }
 }
 
-void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) {
-  ASSERT_EQ(a.num_samples(), b.num_samples());
-  ASSERT_EQ(a.width, b.width);
-  for (std::size_t i = 0; i < a.num_samples(); ++i) {
-    ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
-    ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
-    // Bit patterns, so that -0 vs +0 or NaN payloads would show.
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]))
-        << "sample " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]))
-        << "sample " << i;
-  }
-}
 
 // Renders with both engines and compares; returns the tiled stats.
 Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
@@ -73,7 +58,7 @@ Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
   Stats reference_stats, tiled_stats;
   RasterizeReference(s, options, pattern, reference, reference_stats);
   RasterizeTiled(s, options, pattern, tiled, tiled_stats);
-  ExpectSameVisibility(reference, tiled);
+  testing::ExpectSameVisibility(reference, tiled);
   ExpectSameCounts(reference_stats, tiled_stats);
   EXPECT_EQ(tiled_stats.info["engine"], "tiled");
   return tiled_stats;
@@ -257,7 +242,7 @@ TEST(RasterTiled, TwoRenderersInOneProcessAgree) {
   std::thread other([&] { RasterizeTiled(s, one, testing::FourSamples(), a, sa); });
   RasterizeTiled(s, two, testing::FourSamples(), b, sb);
   other.join();
-  ExpectSameVisibility(a, b);
+  testing::ExpectSameVisibility(a, b);
   EXPECT_EQ(sa.counts.at("samples.written"), sb.counts.at("samples.written"));
 }
 
