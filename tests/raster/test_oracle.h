@@ -8,8 +8,10 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -20,6 +22,16 @@
 #include "scene/scene.h"
 
 namespace tessera::raster::testing {
+
+/// The message of the Error `fn` throws, or "no error".
+inline std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
 
 /// Asserts that two visibility buffers hold the same samples bit for bit
 /// (bit patterns, so that -0 against +0 or NaN payloads would show).

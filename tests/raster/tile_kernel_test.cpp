@@ -17,15 +17,7 @@
 namespace tessera::raster {
 namespace {
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
+using testing::Camera90;
 
 // n triangles of about `size` world units (at depth 3 one pixel of a
 // 100-pixel-wide view is 0.06) at random depths, overlapping each other.

@@ -20,6 +20,8 @@
 namespace tessera::raster {
 namespace {
 
+using testing::ErrorOf;
+
 const std::filesystem::path kScenes = std::filesystem::path(TESSERA_SOURCE_DIR) / "scenes";
 
 // n random triangles of size `size` around the view, some crossing its
@@ -62,15 +64,6 @@ Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
   ExpectSameCounts(reference_stats, tiled_stats);
   EXPECT_EQ(tiled_stats.info["engine"], "tiled");
   return tiled_stats;
-}
-
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {

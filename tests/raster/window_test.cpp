@@ -22,15 +22,8 @@
 namespace tessera::raster {
 namespace {
 
-scene::Camera Camera90() {
-  scene::Camera c;
-  c.eye = glm::dvec3(0.0);
-  c.target = glm::dvec3(0, 0, -1);
-  c.fov_y_deg = 90.0;
-  c.near = 0.5;
-  c.far = 9.0;
-  return c;
-}
+using testing::Camera90;
+using testing::ErrorOf;
 
 // A grid of (n+1)^2 shared vertices in front of the camera, some beyond the
 // near plane and far outside the view (guard-band clipping at 16 bits), with
@@ -153,15 +146,6 @@ TEST(RasterSetup, WindowMatchesWholeMeshVertexStage) {
       }
     }
   }
-}
-
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(RasterSetup, WindowReportsBadVerticesLikeTheWholeMeshStage) {
