@@ -13,6 +13,7 @@
 
 #include "raster/detail/abuffer.h"
 #include "raster/detail/fixed.h"
+#include "raster/detail/simd.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace tessera::raster::detail {
@@ -119,21 +120,8 @@ HWY_EXPORT(MaskCompiledTarget);
 HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
 
-namespace {
-
-// The dispatch table's slot of a target bit, as in simd.cpp: slot 0 is
-// Highway's initializer, the dynamic targets follow in bit order,
-// EMU128/SCALAR last.
-std::size_t MaskTableIndex(std::int64_t target) {
-  if (target == HWY_EMU128 || target == HWY_SCALAR) return HWY_MAX_DYNAMIC_TARGETS + 1;
-  const auto shifted = static_cast<std::uint64_t>(HWY_CHOSEN_TARGET_SHIFT(target));
-  return static_cast<std::size_t>(hwy::Num0BitsBelowLS1Bit_Nonzero64(shifted));
-}
-
-}  // namespace
-
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
-  const std::size_t index = MaskTableIndex(target);
+  const std::size_t index = TableIndex(target);
   if (HWY_DISPATCH_TABLE(CoverageMaskRowSimd)[index] == nullptr ||
       HWY_DISPATCH_TABLE(MaskCompiledTarget)[index]() != target) {
     Fail(where, std::string("the coverage-mask kernel has no code for SIMD target ") +
@@ -143,7 +131,7 @@ MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
 }
 
 DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
-  const std::size_t index = MaskTableIndex(target);
+  const std::size_t index = TableIndex(target);
   if (HWY_DISPATCH_TABLE(DepthTestSimd)[index] == nullptr ||
       HWY_DISPATCH_TABLE(MaskCompiledTarget)[index]() != target) {
     Fail(where, std::string("the A-buffer depth kernel has no code for SIMD target ") +

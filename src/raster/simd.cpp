@@ -493,14 +493,6 @@ HWY_EXPORT(CompiledTarget);
 
 namespace {
 
-// The dispatch table's slot of a target bit: slot 0 is Highway's
-// initializer, the dynamic targets follow in bit order, EMU128/SCALAR last.
-std::size_t TableIndex(std::int64_t target) {
-  if (target == HWY_EMU128 || target == HWY_SCALAR) return HWY_MAX_DYNAMIC_TARGETS + 1;
-  const auto shifted = static_cast<std::uint64_t>(HWY_CHOSEN_TARGET_SHIFT(target));
-  return static_cast<std::size_t>(hwy::Num0BitsBelowLS1Bit_Nonzero64(shifted));
-}
-
 std::int64_t TargetOfName(const std::string& isa) {
   if (isa == "scalar") return HWY_EMU128;
   if (isa == "sse4") return HWY_SSE4;

@@ -236,6 +236,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
                                    &f.context.sample_y, options.depth_test};
   f.grid = MakeTileGrid(scene.width, scene.height, options.tile_px);
   f.kernel = ChooseTileKernel(options.isa, SceneWhere(scene));
+  f.context.target = f.kernel.target;
   AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
     out.Reset(scene.width, scene.height, pattern, options.depth);
   });

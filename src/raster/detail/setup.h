@@ -69,6 +69,10 @@ struct SetupContext {
   std::uint32_t cull = kCullNone;
   FrontFace front_face = FrontFace::kCcw;
   std::vector<std::int64_t> sample_x, sample_y;  ///< pattern offsets, fixed point
+  /// Highway target bit of the SIMD code setup may run (the tiled engine's
+  /// TileKernel::target); 0 runs the scalar code, which the reference keeps
+  /// as the oracle. Either gives the same bits.
+  std::int64_t target = 0;
 };
 
 /// Triangle counters by fate. Each input triangle gets exactly one of

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <hwy/targets.h>
+
 #include "raster/detail/tiled.h"
 
 namespace tessera::raster::detail {
@@ -19,6 +21,16 @@ struct TileKernel {
   /// runs; shared read-only by every tile task.
   std::shared_ptr<const TileTables> tables;
 };
+
+/// The slot of a Highway dispatch table (HWY_DISPATCH_TABLE) that holds the
+/// code of a target bit: slot 0 is Highway's initializer, the dynamic
+/// targets follow in bit order, EMU128/SCALAR last. Every SIMD module of the
+/// raster (tile, vertex, A-buffer kernels) indexes its tables with this.
+inline std::size_t TableIndex(std::int64_t target) {
+  if (target == HWY_EMU128 || target == HWY_SCALAR) return HWY_MAX_DYNAMIC_TARGETS + 1;
+  const auto shifted = static_cast<std::uint64_t>(HWY_CHOSEN_TARGET_SHIFT(target));
+  return static_cast<std::size_t>(hwy::Num0BitsBelowLS1Bit_Nonzero64(shifted));
+}
 
 /// Highway targets this CPU and build can run, widest first.
 std::vector<std::int64_t> AvailableTargets();
