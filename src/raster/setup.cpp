@@ -100,16 +100,22 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
     if (ids[j] < num_vertices) window.used[window.per_corner ? j : ids[j] - window.base] = 1;
   }
   if (window.per_corner) {
-    TransformVertexList(mesh, *source.mvp, context.planes, ids, corners, window.clip);
+    TransformVertexList(context.target, mesh, *source.mvp, context.planes, ids, corners,
+                        window.clip);
   } else {
-    TransformVertexWindow(mesh, *source.mvp, context.planes, window.base, span,
+    TransformVertexWindow(context.target, mesh, *source.mvp, context.planes, window.base, span,
                           window.used.data(), window.clip);
   }
   window.screen.resize(slots);
   const ClipSpaceVertices& c = window.clip;
-  for (std::size_t j = 0; j < slots; ++j) {
-    if (!window.used[j] || (c.outcode[j] & kOutNeedsClip)) continue;  // never read
-    window.screen[j] = Project(context, c.Position(j));
+  if (context.target != 0) {  // the SIMD kernel projects every slot, the same bits
+    ProjectVerticesSimd(context.target, {context.width, context.height, context.subpixel_bits}, c,
+                        window.screen.data());
+  } else {
+    for (std::size_t j = 0; j < slots; ++j) {
+      if (!window.used[j] || (c.outcode[j] & kOutNeedsClip)) continue;  // never read
+      window.screen[j] = Project(context, c.Position(j));
+    }
   }
   VertexView view;
   view.clip = &window.clip;

@@ -90,17 +90,25 @@ void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
   for (std::size_t i = begin; i < end; ++i) TransformInto(mesh, mvp, planes, i, i, out);
 }
 
-void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
+void TransformVertexWindow(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                            const FramePlanes& planes, std::size_t first, std::size_t count,
                            const std::uint8_t* used, ClipSpaceVertices& out) {
+  if (target != 0) {
+    TransformVertexWindowSimd(target, mesh, mvp, planes, first, count, out);
+    return;
+  }
   for (std::size_t j = 0; j < count; ++j) {
     if (used[j]) TransformInto(mesh, mvp, planes, first + j, j, out);
   }
 }
 
-void TransformVertexList(const scene::Mesh& mesh, const glm::dmat4& mvp,
+void TransformVertexList(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                          const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
                          ClipSpaceVertices& out) {
+  if (target != 0) {
+    TransformVertexListSimd(target, mesh, mvp, planes, ids, count, out);
+    return;
+  }
   const std::size_t n = mesh.num_vertices();
   for (std::size_t j = 0; j < count; ++j) {
     if (ids[j] < n) TransformInto(mesh, mvp, planes, ids[j], j, out);

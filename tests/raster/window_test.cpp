@@ -16,6 +16,7 @@
 
 #include "raster/detail/frame.h"
 #include "raster/detail/setup.h"
+#include "raster/detail/simd.h"
 #include "raster/detail/vertex.h"
 #include "raster/test_oracle.h"
 
@@ -118,30 +119,39 @@ TEST(RasterSetup, WindowMatchesWholeMeshVertexStage) {
       const glm::dmat4 mvp = detail::ViewProjection(s, options) * s.instances[0].model;
       detail::ClipSpaceVertices whole;
       detail::TransformVertices(s.meshes[0], mvp, context.planes, whole);
-      for (const std::size_t batch_size : {std::size_t{1}, std::size_t{97}, std::size_t{4096}}) {
-        const SetupRun a = SetupAll(context, s.meshes[0], mvp, &whole, batch_size);
-        const SetupRun b = SetupAll(context, s.meshes[0], mvp, nullptr, batch_size);
-        ASSERT_EQ(a.batch.triangles.size(), b.batch.triangles.size());
-        for (std::size_t t = 0; t < a.batch.triangles.size(); ++t) {
-          ExpectSameTriangle(a.batch.triangles[t], b.batch.triangles[t]);
-        }
-        const detail::SetupCounts& ca = a.batch.counts;
-        const detail::SetupCounts& cb = b.batch.counts;
-        EXPECT_EQ(ca.frustum, cb.frustum);
-        EXPECT_EQ(ca.zero_area, cb.zero_area);
-        EXPECT_EQ(ca.small, cb.small);
-        EXPECT_EQ(ca.rasterized, cb.rasterized);
-        EXPECT_EQ(ca.clipped, cb.clipped);
-        // The scene exercises clipping, culling and (shuffled) the per-corner slots.
-        EXPECT_GT(ca.clipped, 0);
-        EXPECT_GT(ca.frustum, 0);
-        EXPECT_GT(ca.rasterized, 0);
-        // A window spans ~1681 vertices shuffled: wider than 2 slots per
-        // corner for 97 triangles, not for the whole mesh in one batch.
-        if (batch_size == 97) {
-          EXPECT_EQ(b.per_corner_seen, shuffle);
-        } else if (batch_size == 4096) {
-          EXPECT_FALSE(b.per_corner_seen);
+      // The window transformed by the scalar code (target 0) and by the
+      // SIMD kernel of every target this CPU runs.
+      std::vector<std::int64_t> targets = detail::AvailableTargets();
+      targets.push_back(0);
+      for (const std::int64_t target : targets) {
+        for (const std::size_t batch_size : {std::size_t{1}, std::size_t{97}, std::size_t{4096}}) {
+          SCOPED_TRACE("target " + std::to_string(target));
+          detail::SetupContext window_context = context;
+          window_context.target = target;
+          const SetupRun a = SetupAll(context, s.meshes[0], mvp, &whole, batch_size);
+          const SetupRun b = SetupAll(window_context, s.meshes[0], mvp, nullptr, batch_size);
+          ASSERT_EQ(a.batch.triangles.size(), b.batch.triangles.size());
+          for (std::size_t t = 0; t < a.batch.triangles.size(); ++t) {
+            ExpectSameTriangle(a.batch.triangles[t], b.batch.triangles[t]);
+          }
+          const detail::SetupCounts& ca = a.batch.counts;
+          const detail::SetupCounts& cb = b.batch.counts;
+          EXPECT_EQ(ca.frustum, cb.frustum);
+          EXPECT_EQ(ca.zero_area, cb.zero_area);
+          EXPECT_EQ(ca.small, cb.small);
+          EXPECT_EQ(ca.rasterized, cb.rasterized);
+          EXPECT_EQ(ca.clipped, cb.clipped);
+          // The scene exercises clipping, culling and (shuffled) the per-corner slots.
+          EXPECT_GT(ca.clipped, 0);
+          EXPECT_GT(ca.frustum, 0);
+          EXPECT_GT(ca.rasterized, 0);
+          // A window spans ~1681 vertices shuffled: wider than 2 slots per
+          // corner for 97 triangles, not for the whole mesh in one batch.
+          if (batch_size == 97) {
+            EXPECT_EQ(b.per_corner_seen, shuffle);
+          } else if (batch_size == 4096) {
+            EXPECT_FALSE(b.per_corner_seen);
+          }
         }
       }
     }
@@ -170,8 +180,14 @@ TEST(RasterSetup, WindowReportsBadVerticesLikeTheWholeMeshStage) {
                                                 " whose clip-space position is not finite"
                                           : "triangle 50 uses vertex";
     EXPECT_NE(expected.find(what), std::string::npos) << expected;
-    EXPECT_EQ(ErrorOf([&] { SetupAll(context, bad, mvp, nullptr, 4096); }), expected);
-    EXPECT_EQ(ErrorOf([&] { SetupAll(context, bad, mvp, nullptr, 7); }), expected);
+    std::vector<std::int64_t> targets = detail::AvailableTargets();
+    targets.push_back(0);
+    for (const std::int64_t target : targets) {
+      detail::SetupContext window_context = context;
+      window_context.target = target;
+      EXPECT_EQ(ErrorOf([&] { SetupAll(window_context, bad, mvp, nullptr, 4096); }), expected);
+      EXPECT_EQ(ErrorOf([&] { SetupAll(window_context, bad, mvp, nullptr, 7); }), expected);
+    }
   }
 }
 

@@ -16,6 +16,8 @@
 
 namespace tessera::raster::detail {
 
+struct ScreenPosition;  // setup.h
+
 /// Outcode bits, one per plane of FramePlanes in the same order, plus a bit
 /// for a vertex whose clip position is not finite.
 enum Outcode : std::uint16_t {
@@ -84,16 +86,46 @@ void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
                           ClipSpaceVertices& out);
 
 /// Transforms vertex first + j of the mesh into slot j of `out` (already
-/// sized for at least count slots) for each j < count with used[j] != 0;
-/// other slots are left as they are.
-void TransformVertexWindow(const scene::Mesh& mesh, const glm::dmat4& mvp,
+/// sized for at least count slots) for each j < count with used[j] != 0.
+/// With target 0 the scalar code runs and other slots are left as they are;
+/// any other target is a Highway target bit (detail/simd.h) whose SIMD kernel
+/// (TransformVertexWindowSimd) writes every slot j < count, so the unused
+/// ones hold transforms that nobody may read. Used slots are the same bits
+/// either way.
+void TransformVertexWindow(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                            const FramePlanes& planes, std::size_t first, std::size_t count,
                            const std::uint8_t* used, ClipSpaceVertices& out);
 
 /// Transforms vertex ids[j] into slot j for j < count, skipping ids that are
-/// not below mesh.num_vertices() (setup reports those before reading them).
-void TransformVertexList(const scene::Mesh& mesh, const glm::dmat4& mvp,
+/// not below mesh.num_vertices() (setup reports those before reading them;
+/// with a non-zero target their slots hold unspecified values).
+void TransformVertexList(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                          const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
                          ClipSpaceVertices& out);
+
+/// The SIMD kernels of a Highway target (vertex_simd.cpp): one vertex per
+/// double lane in TransformVertexRange's operation order, so each slot equals
+/// the scalar code's bit for bit. The window variant writes all count slots.
+/// Throws Error if the build has no code for the target.
+void TransformVertexWindowSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                               const FramePlanes& planes, std::size_t first, std::size_t count,
+                               ClipSpaceVertices& out);
+void TransformVertexListSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                             const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
+                             ClipSpaceVertices& out);
+
+/// The frame constants of the screen projection.
+struct ProjectionParams {
+  int width = 0, height = 0;
+  int subpixel_bits = 8;
+};
+
+/// screen[j] for every slot of `clip`: setup's divide, viewport
+/// (scene::ClipToScreen), snap (SnapToFixed, llround bit for bit, halves away
+/// from zero), z/w and 1/w, by the SIMD kernel of a Highway target; equal to
+/// the scalar projection wherever the clip position needs no clipping
+/// (finite, inside near/far and the guard band), unspecified elsewhere.
+void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
+                         const ClipSpaceVertices& clip, ScreenPosition* screen);
 
 }  // namespace tessera::raster::detail
