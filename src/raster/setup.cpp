@@ -249,6 +249,14 @@ bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const 
   return false;
 }
 
+void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
+                    const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
+                    SetupBatch& batch) {
+  std::array<ScreenVertex, 3> v;
+  for (int k = 0; k < 3; ++k) v[k] = FromPosition(screen[slot[k]], UnitBary(k));
+  CountFate(SetupPiece(context, v, prim, batch.triangles), batch.counts);
+}
+
 void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch) {
   const std::vector<std::uint32_t>& indices = source.mesh->indices;
   VertexView view;
@@ -259,6 +267,17 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
     view = PrepareWindow(context, source, batch.window);
   }
   const ClipSpaceVertices& vertices = *view.clip;
+  // Packet setup needs the cached screen positions (and slots that fit the
+  // packet's 32-bit entries); it is chosen once per batch.
+  const PacketSetup packet_setup =
+      context.target != 0 && view.screen &&
+              batch.window.screen.size() <= std::numeric_limits<std::uint32_t>::max()
+          ? PacketSetupFor(context.target)
+          : nullptr;
+  TrianglePacket packet;
+  const auto flush = [&] {
+    if (packet.size > 0) packet_setup(context, view.screen, packet, batch);
+  };
   for (std::size_t t = source.begin; t < source.end; ++t) {
     std::array<std::uint32_t, 3> id{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
     std::array<std::size_t, 3> slot{};
@@ -285,6 +304,16 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
       ++batch.counts.frustum;
       continue;
     }
+    if (!(any_out & kOutNeedsClip) && packet_setup) {
+      // Unclipped, set up with the packet's other triangles; the packet is
+      // flushed before any later record is appended, keeping the order.
+      for (int k = 0; k < 3; ++k) {
+        packet.slot[k][packet.size] = static_cast<std::uint32_t>(slot[k]);
+      }
+      packet.prim[packet.size++] = static_cast<std::uint32_t>(t);
+      if (packet.size == kPacketTriangles) flush();
+      continue;
+    }
     if (!(any_out & kOutNeedsClip)) {
       // Unclipped: the polygon would be the triangle itself, one fan piece.
       std::array<ScreenVertex, 3> v;
@@ -296,6 +325,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
                 batch.counts);
       continue;
     }
+    if (packet_setup) flush();
     batch.polygon.clear();
     for (int k = 0; k < 3; ++k) batch.polygon.push_back({vertices.Position(slot[k]), UnitBary(k)});
     ++batch.counts.clipped;
@@ -318,6 +348,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
     }
     CountFate(fate, batch.counts);
   }
+  if (packet_setup) flush();
 }
 
 }  // namespace tessera::raster::detail

@@ -135,9 +135,42 @@ struct SetupSource {
   const glm::dmat4* mvp = nullptr;
 };
 
+/// Triangles that need no clipping (their corners' screen positions are
+/// cached), collected in submission order for packet setup: entry i has
+/// prim id prim[i] and corner k at screen[slot[k][i]]. A multiple of every
+/// target's int64 lane count (2 to 8), so that only a packet cut short by a
+/// clipped triangle or the end of the batch has a partial vector.
+inline constexpr int kPacketTriangles = 32;
+struct TrianglePacket {
+  std::array<std::array<std::uint32_t, kPacketTriangles>, 3> slot;
+  std::array<std::uint32_t, kPacketTriangles> prim;
+  int size = 0;
+};
+
+/// Packet setup (setup_simd.cpp): sets up the packet's triangles N per
+/// vector and appends exactly the records, in the same order, and counts
+/// exactly the fates that the scalar path (SetupUnclipped per triangle)
+/// would. Lanes whose unsnapped positions give no depth plane take
+/// SetupUnclipped. Leaves the packet empty.
+using PacketSetup = void (*)(const SetupContext& context, const ScreenPosition* screen,
+                             TrianglePacket& packet, SetupBatch& batch);
+
+/// The packet setup compiled for a Highway target bit (one AvailableTargets
+/// of detail/simd.h names).
+PacketSetup PacketSetupFor(std::int64_t target);
+
+/// The scalar setup of one triangle that needs no clipping, from its
+/// corners' cached screen positions: appends its record (if it reaches the
+/// sample loop) to batch.triangles and counts its fate.
+void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
+                    const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
+                    SetupBatch& batch);
+
 /// Appends the set-up pieces of the source's triangles, in submission order,
 /// to batch.triangles and counts every triangle's fate. Throws Error for an
-/// index out of range or a triangle using a non-finite vertex.
+/// index out of range or a triangle using a non-finite vertex. With
+/// context.target set (and the batch's own vertex window), triangles that
+/// need no clipping take packet setup: the same records and counts.
 void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch);
 
 /// Whether the closed fixed-point box [x_min, x_max] × [y_min, y_max]

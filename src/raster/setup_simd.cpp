@@ -1,0 +1,295 @@
+// Packet setup: the unclipped triangles of a batch set up N per vector
+// (int64 and double lanes, Highway, compiled for every x86 target). Each
+// lane does what SetupPiece does for one triangle, with the same integer
+// arithmetic (exact: every product of fixed-point differences is below 2^62,
+// fixed.h) and the same double operations in the same order (Mul/Sub/Div,
+// never MulAdd), so every record equals the scalar one bit for bit. Records
+// are written lane by lane in submission order; a lane whose depth plane
+// needs the snapped positions takes the scalar code (SetupUnclipped).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "raster/setup_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "raster/detail/fixed.h"
+#include "raster/detail/setup.h"
+#include "raster/detail/simd.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace tessera::raster::detail {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DI = hn::ScalableTag<std::int64_t>;
+using DD = hn::Rebind<double, DI>;
+using VI = hn::Vec<DI>;
+using VD = hn::Vec<DD>;
+using MI = hn::Mask<DI>;
+
+// Widest int64 vector of any target (AVX-512); the lane arrays below hold
+// one vector of the target that runs.
+constexpr int kMaxLanes = 8;
+static_assert(kPacketTriangles % kMaxLanes == 0, "packets are whole vectors on every target");
+
+// One vector's worth of triangles, SoA: corner k of lane j. Filled from
+// the AoS screen positions by scalar copies (a lane reads 3 x 48 bytes).
+struct Corners {
+  alignas(64) std::int64_t fx[3][kMaxLanes], fy[3][kMaxLanes];
+  alignas(64) double x[3][kMaxLanes], y[3][kMaxLanes], d[3][kMaxLanes], inv_w[3][kMaxLanes];
+};
+
+// What a lane produced, stored from the vectors for the records.
+enum LaneFate : std::int64_t {
+  kLaneRasterized = 0,
+  kLaneZeroArea = 1,
+  kLaneBackface = 2,
+  kLaneSmall = 3,
+  kLaneScalar = 4,  // depth plane from the unsnapped positions failed
+};
+struct Lanes {
+  alignas(64) std::int64_t fate[kMaxLanes], swapped[kMaxLanes], front[kMaxLanes];
+  alignas(64) std::int64_t x0[3][kMaxLanes], y0[3][kMaxLanes], dx[3][kMaxLanes], dy[3][kMaxLanes],
+      bias[3][kMaxLanes];
+  alignas(64) std::int64_t px_min[kMaxLanes], px_max[kMaxLanes], py_min[kMaxLanes],
+      py_max[kMaxLanes];
+  alignas(64) double x[kMaxLanes], y[kMaxLanes], d[kMaxLanes], ddx[kMaxLanes], ddy[kMaxLanes];
+  alignas(64) double inv_w[3][kMaxLanes];
+};
+
+// Lanes [n, lanes) repeat lane n - 1, so that they compute something
+// harmless; their results are never read.
+void Gather(const ScreenPosition* screen, const TrianglePacket& packet, int first, int n, int lanes,
+            Corners& c) {
+  for (int j = 0; j < lanes; ++j) {
+    const int i = first + std::min(j, n - 1);
+    for (int k = 0; k < 3; ++k) {
+      const ScreenPosition& p = screen[packet.slot[k][i]];
+      c.fx[k][j] = p.fixed.x;
+      c.fy[k][j] = p.fixed.y;
+      c.x[k][j] = p.x;
+      c.y[k][j] = p.y;
+      c.d[k][j] = p.d;
+      c.inv_w[k][j] = p.inv_w;
+    }
+  }
+}
+
+// ceil(v / 2^bits), as CeilShift in setup.cpp: -((-v) >> bits).
+VI CeilShiftV(VI v, int bits) { return hn::Neg(hn::ShiftRightSame(hn::Neg(v), bits)); }
+
+// a <= b for int64 lanes (Highway 1.0.3 has Gt but no Ge for them).
+MI LessEq(VI a, VI b) { return hn::Not(hn::Gt(a, b)); }
+
+// BoxContainsSample of setup.cpp per lane: some sample s has a pixel px
+// with lo <= (px << bits) + offset <= hi on both axes, inside the viewport.
+MI BoxContainsSampleV(const SetupContext& context, VI lo_x, VI lo_y, VI hi_x, VI hi_y) {
+  const DI di;
+  const int bits = context.subpixel_bits;
+  const VI zero = hn::Zero(di);
+  const VI x_max = hn::Set(di, context.width - 1);
+  const VI y_max = hn::Set(di, context.height - 1);
+  MI any = hn::FirstN(di, 0);
+  for (std::size_t s = 0; s < context.sample_x.size(); ++s) {
+    const VI ox = hn::Set(di, context.sample_x[s]);
+    const VI oy = hn::Set(di, context.sample_y[s]);
+    const VI x_first = hn::Max(zero, CeilShiftV(hn::Sub(lo_x, ox), bits));
+    const VI x_last = hn::Min(x_max, hn::ShiftRightSame(hn::Sub(hi_x, ox), bits));
+    const VI y_first = hn::Max(zero, CeilShiftV(hn::Sub(lo_y, oy), bits));
+    const VI y_last = hn::Min(y_max, hn::ShiftRightSame(hn::Sub(hi_y, oy), bits));
+    any = hn::Or(any, hn::And(LessEq(x_first, x_last), LessEq(y_first, y_last)));
+  }
+  return any;
+}
+
+// MakeEdge(from, to) of fixed.h per lane, stored as edge e of the lanes.
+void StoreEdge(VI from_x, VI from_y, VI to_x, VI to_y, int e, Lanes& out) {
+  const DI di;
+  const VI dx = hn::Sub(to_x, from_x);
+  const VI dy = hn::Sub(to_y, from_y);
+  const VI zero = hn::Zero(di);
+  // IsTopLeft: dy < 0 || (dy == 0 && dx > 0); bias 0 there, else -1.
+  const MI top_left = hn::Or(hn::Lt(dy, zero), hn::And(hn::Eq(dy, zero), hn::Gt(dx, zero)));
+  hn::Store(from_x, di, out.x0[e]);
+  hn::Store(from_y, di, out.y0[e]);
+  hn::Store(dx, di, out.dx[e]);
+  hn::Store(dy, di, out.dy[e]);
+  hn::Store(hn::IfThenZeroElse(top_left, hn::Set(di, -1)), di, out.bias[e]);
+}
+
+// SetupPiece's arithmetic for one vector of triangles; every lane's result
+// goes to `out`, its fate decides which of them a record uses.
+void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
+  const DI di;
+  const DD dd;
+  const VI zero = hn::Zero(di);
+  VI fx[3], fy[3];
+  VD x[3], y[3], d[3], inv_w[3];
+  for (int k = 0; k < 3; ++k) {
+    fx[k] = hn::Load(di, c.fx[k]);
+    fy[k] = hn::Load(di, c.fy[k]);
+    x[k] = hn::Load(dd, c.x[k]);
+    y[k] = hn::Load(dd, c.y[k]);
+    d[k] = hn::Load(dd, c.d[k]);
+    inv_w[k] = hn::Load(dd, c.inv_w[k]);
+  }
+  // TwiceSignedArea: exact in int64 (Highway's int64 Mul is the low 64 bits
+  // of the product on every target, and the product fits).
+  const VI area2 = hn::Sub(hn::Mul(hn::Sub(fx[1], fx[0]), hn::Sub(fy[2], fy[0])),
+                           hn::Mul(hn::Sub(fy[1], fy[0]), hn::Sub(fx[2], fx[0])));
+  const MI zero_area = hn::Eq(area2, zero);
+  const MI negative = hn::Lt(area2, zero);
+  const MI front = context.front_face == FrontFace::kCcw ? negative : hn::Not(negative);
+  const MI backface = (context.cull & kCullBackface) ? hn::Not(front) : hn::FirstN(di, 0);
+  // Positive winding: corners 1 and 2 trade places where the area is negative.
+  const auto swap_i = [&](VI& a, VI& b) {
+    const VI t = hn::IfThenElse(negative, b, a);
+    b = hn::IfThenElse(negative, a, b);
+    a = t;
+  };
+  const hn::Mask<DD> negative_d = hn::RebindMask(dd, negative);
+  const auto swap_d = [&](VD& a, VD& b) {
+    const VD t = hn::IfThenElse(negative_d, b, a);
+    b = hn::IfThenElse(negative_d, a, b);
+    a = t;
+  };
+  swap_i(fx[1], fx[2]);
+  swap_i(fy[1], fy[2]);
+  swap_d(x[1], x[2]);
+  swap_d(y[1], y[2]);
+  swap_d(d[1], d[2]);
+  swap_d(inv_w[1], inv_w[2]);
+  const VI lo_x = hn::Min(fx[0], hn::Min(fx[1], fx[2]));
+  const VI lo_y = hn::Min(fy[0], hn::Min(fy[1], fy[2]));
+  const VI hi_x = hn::Max(fx[0], hn::Max(fx[1], fx[2]));
+  const VI hi_y = hn::Max(fy[0], hn::Max(fy[1], fy[2]));
+  const MI small = (context.cull & kCullSmall)
+                       ? hn::Not(BoxContainsSampleV(context, lo_x, lo_y, hi_x, hi_y))
+                       : hn::FirstN(di, 0);
+  // Edges k opposite vertex k (MakeTriangleEdges) and the pixel box.
+  StoreEdge(fx[1], fy[1], fx[2], fy[2], 0, out);
+  StoreEdge(fx[2], fy[2], fx[0], fy[0], 1, out);
+  StoreEdge(fx[0], fy[0], fx[1], fy[1], 2, out);
+  const int bits = context.subpixel_bits;
+  hn::Store(hn::Max(zero, hn::ShiftRightSame(lo_x, bits)), di, out.px_min);
+  hn::Store(hn::Min(hn::Set(di, context.width - 1), hn::ShiftRightSame(hi_x, bits)), di,
+            out.px_max);
+  hn::Store(hn::Max(zero, hn::ShiftRightSame(lo_y, bits)), di, out.py_min);
+  hn::Store(hn::Min(hn::Set(di, context.height - 1), hn::ShiftRightSame(hi_y, bits)), di,
+            out.py_max);
+  // MakeDepthPlane through the unsnapped corners, its operations in order.
+  const VD ux = hn::Sub(x[1], x[0]), uy = hn::Sub(y[1], y[0]), uz = hn::Sub(d[1], d[0]);
+  const VD vx = hn::Sub(x[2], x[0]), vy = hn::Sub(y[2], y[0]), vz = hn::Sub(d[2], d[0]);
+  const VD nz = hn::Sub(hn::Mul(ux, vy), hn::Mul(uy, vx));
+  const VD nx = hn::Sub(hn::Mul(uy, vz), hn::Mul(uz, vy));
+  const VD ny = hn::Sub(hn::Mul(uz, vx), hn::Mul(ux, vz));
+  const VD ddx = hn::Div(hn::Neg(nx), nz);
+  const VD ddy = hn::Div(hn::Neg(ny), nz);
+  const hn::Mask<DD> plane_ok =
+      hn::AndNot(hn::Eq(nz, hn::Zero(dd)), hn::And(hn::IsFinite(ddx), hn::IsFinite(ddy)));
+  hn::Store(x[0], dd, out.x);
+  hn::Store(y[0], dd, out.y);
+  hn::Store(d[0], dd, out.d);
+  hn::Store(ddx, dd, out.ddx);
+  hn::Store(ddy, dd, out.ddy);
+  for (int k = 0; k < 3; ++k) hn::Store(inv_w[k], dd, out.inv_w[k]);
+  // Fates in SetupPiece's order of tests.
+  VI fate = hn::IfThenElseZero(hn::Not(hn::RebindMask(di, plane_ok)), hn::Set(di, kLaneScalar));
+  fate = hn::IfThenElse(small, hn::Set(di, kLaneSmall), fate);
+  fate = hn::IfThenElse(backface, hn::Set(di, kLaneBackface), fate);
+  fate = hn::IfThenElse(zero_area, hn::Set(di, kLaneZeroArea), fate);
+  hn::Store(fate, di, out.fate);
+  hn::Store(hn::VecFromMask(di, negative), di, out.swapped);
+  hn::Store(hn::VecFromMask(di, front), di, out.front);
+}
+
+// The record of lane j, as SetupPiece builds it (emplace_back, then fields).
+void AppendRecord(const Lanes& l, int j, std::uint32_t prim, std::vector<RasterTriangle>& out) {
+  RasterTriangle& t = out.emplace_back();
+  for (int e = 0; e < 3; ++e) {
+    t.edges[e] = Edge{l.x0[e][j], l.y0[e][j], l.dx[e][j], l.dy[e][j], l.bias[e][j]};
+  }
+  t.px_min = static_cast<int>(l.px_min[j]);
+  t.px_max = static_cast<int>(l.px_max[j]);
+  t.py_min = static_cast<int>(l.py_min[j]);
+  t.py_max = static_cast<int>(l.py_max[j]);
+  t.depth = DepthPlane{l.x[j], l.y[j], l.d[j], l.ddx[j], l.ddy[j]};
+  for (int k = 0; k < 3; ++k) t.inv_w[k] = l.inv_w[k][j];
+  // Corner k carries the unit barycentric of the original corner it came from.
+  const int second = l.swapped[j] ? 2 : 1;
+  t.bary[0] = glm::dvec3(1.0, 0.0, 0.0);
+  t.bary[1] = glm::dvec3(0.0);
+  t.bary[1][second] = 1.0;
+  t.bary[2] = glm::dvec3(0.0);
+  t.bary[2][3 - second] = 1.0;
+  t.prim = prim;
+  t.front = l.front[j] != 0;
+}
+
+void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
+                     TrianglePacket& packet, SetupBatch& batch) {
+  const int lanes = static_cast<int>(hn::Lanes(DI()));
+  Corners corners;
+  Lanes out;
+  for (int first = 0; first < packet.size; first += lanes) {
+    const int n = std::min(lanes, packet.size - first);
+    Gather(screen, packet, first, n, lanes, corners);
+    SetupVector(context, corners, out);
+    for (int j = 0; j < n; ++j) {
+      const std::uint32_t prim = packet.prim[first + j];
+      switch (out.fate[j]) {
+        case kLaneRasterized:
+          AppendRecord(out, j, prim, batch.triangles);
+          ++batch.counts.rasterized;
+          break;
+        case kLaneZeroArea:
+          ++batch.counts.zero_area;
+          break;
+        case kLaneBackface:
+          ++batch.counts.backface;
+          break;
+        case kLaneSmall:
+          ++batch.counts.small;
+          break;
+        default:
+          SetupUnclipped(
+              context, screen,
+              {packet.slot[0][first + j], packet.slot[1][first + j], packet.slot[2][first + j]},
+              prim, batch);
+          break;
+      }
+    }
+  }
+  packet.size = 0;
+}
+
+std::int64_t PacketCompiledTarget() { return HWY_TARGET; }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace tessera::raster::detail
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace tessera::raster::detail {
+
+HWY_EXPORT(SetupPacketSimd);
+HWY_EXPORT(PacketCompiledTarget);
+
+PacketSetup PacketSetupFor(std::int64_t target) {
+  const std::size_t index = TableIndex(target);
+  // The slot must hold the code compiled for that target (checked, not assumed).
+  if (HWY_DISPATCH_TABLE(PacketCompiledTarget)[index] == nullptr ||
+      HWY_DISPATCH_TABLE(PacketCompiledTarget)[index]() != target) {
+    Fail("setup",
+         std::string("the packet setup has no code for target ") + hwy::TargetName(target));
+  }
+  return HWY_DISPATCH_TABLE(SetupPacketSimd)[index];
+}
+
+}  // namespace tessera::raster::detail
+#endif  // HWY_ONCE
