@@ -115,8 +115,8 @@ void SetupAndBin(ABufferFrame& f, Stats& stats) {
       ResizeClipSpaceVertices(f.meshes[i]->num_vertices(), vertices[i]);
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.meshes[i]->num_vertices(), 16384),
                         [&](const tbb::blocked_range<std::size_t>& r) {
-                          TransformVertexRange(*f.meshes[i], mvp, f.setup.planes, r.begin(),
-                                               r.end(), vertices[i]);
+                          TransformVertexRange(f.setup.target, *f.meshes[i], mvp, f.setup.planes,
+                                               r.begin(), r.end(), vertices[i]);
                         });
     }
   }
@@ -269,6 +269,7 @@ void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
   f.sample.sample_y = &f.setup.sample_y;
   f.grid = MakeTileGrid(scene.width, scene.height, options.tile_px);
   const TileKernel tile_kernel = ChooseTileKernel(options.isa, SceneWhere(scene));
+  f.setup.target = tile_kernel.target;
   ABufferContext context;
   context.sample = &f.sample;
   context.kernel = ChooseMaskKernel(tile_kernel.target, SceneWhere(scene));

@@ -49,7 +49,7 @@ std::uint16_t ComputeOutcode(const FramePlanes& planes, const glm::dvec4& clip) 
 void TransformVertices(const scene::Mesh& mesh, const glm::dmat4& mvp,
                        const FramePlanes& planes, ClipSpaceVertices& out) {
   ResizeClipSpaceVertices(mesh.num_vertices(), out);
-  TransformVertexRange(mesh, mvp, planes, 0, mesh.num_vertices(), out);
+  TransformVertexRange(0, mesh, mvp, planes, 0, mesh.num_vertices(), out);
 }
 
 void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out) {
@@ -84,9 +84,13 @@ inline void TransformInto(const scene::Mesh& mesh, const glm::dmat4& mvp,
 
 }  // namespace
 
-void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
+void TransformVertexRange(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                           const FramePlanes& planes, std::size_t begin, std::size_t end,
                           ClipSpaceVertices& out) {
+  if (target != 0) {
+    TransformVertexRangeSimd(target, mesh, mvp, planes, begin, end, out);
+    return;
+  }
   for (std::size_t i = begin; i < end; ++i) TransformInto(mesh, mvp, planes, i, i, out);
 }
 

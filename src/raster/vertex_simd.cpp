@@ -112,15 +112,17 @@ LaneBlock WindowBlock(const scene::Mesh& mesh, std::size_t vertex, std::size_t s
                    out.w.data() + slot,    out.outcode.data() + slot};
 }
 
-// Every slot j < count gets vertex first + j, used or not: the window's
-// vertices all exist (first + count <= num_vertices) and nothing reads the
-// unused slots, so whole vectors load and store without a mask.
-void TransformWindowSimd(const scene::Mesh& mesh, const glm::dmat4& mvp, const FramePlanes& planes,
-                         std::size_t first, std::size_t count, ClipSpaceVertices& out) {
+// Slot slot_first + j gets vertex first + j for every j < count: setup's
+// window (slot_first 0) writes its unused slots too, since the window's
+// vertices all exist and nothing reads those slots, so whole vectors load
+// and store without a mask; a whole-mesh range has slot = vertex.
+void TransformSpanSimd(const scene::Mesh& mesh, const glm::dmat4& mvp, const FramePlanes& planes,
+                       std::size_t first, std::size_t count, std::size_t slot_first,
+                       ClipSpaceVertices& out) {
   const std::size_t lanes = hn::Lanes(DD());
   std::size_t j = 0;
   for (; j + lanes <= count; j += lanes) {
-    TransformBlock(mvp, planes, WindowBlock(mesh, first + j, j, out));
+    TransformBlock(mvp, planes, WindowBlock(mesh, first + j, slot_first + j, out));
   }
   if (j == count) return;
   StackBlock tail;
@@ -129,7 +131,7 @@ void TransformWindowSimd(const scene::Mesh& mesh, const glm::dmat4& mvp, const F
   std::copy_n(mesh.y.data() + first + j, n, tail.y);
   std::copy_n(mesh.z.data() + first + j, n, tail.z);
   TransformBlock(mvp, planes, tail.Lanes());
-  tail.CopyOut(n, j, out);
+  tail.CopyOut(n, slot_first + j, out);
 }
 
 // Slot j gets vertex ids[j], gathered into lanes on the stack; an id that is
@@ -237,7 +239,7 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace tessera::raster::detail {
 
-HWY_EXPORT(TransformWindowSimd);
+HWY_EXPORT(TransformSpanSimd);
 HWY_EXPORT(TransformListSimd);
 HWY_EXPORT(ProjectWindowSimd);
 HWY_EXPORT(VertexCompiledTarget);
@@ -261,20 +263,28 @@ std::size_t VertexTableIndex(std::int64_t target) {
 void TransformVertexWindowSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                                const FramePlanes& planes, std::size_t first, std::size_t count,
                                ClipSpaceVertices& out) {
-  HWY_DISPATCH_TABLE(TransformWindowSimd)
-  [VertexTableIndex(target)](mesh, mvp, planes, first, count, out);
+  const auto run = HWY_DISPATCH_TABLE(TransformSpanSimd)[VertexTableIndex(target)];
+  run(mesh, mvp, planes, first, count, 0, out);
+}
+
+void TransformVertexRangeSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                              const FramePlanes& planes, std::size_t begin, std::size_t end,
+                              ClipSpaceVertices& out) {
+  const auto run = HWY_DISPATCH_TABLE(TransformSpanSimd)[VertexTableIndex(target)];
+  run(mesh, mvp, planes, begin, end - begin, begin, out);
 }
 
 void TransformVertexListSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                              const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
                              ClipSpaceVertices& out) {
-  HWY_DISPATCH_TABLE(TransformListSimd)
-  [VertexTableIndex(target)](mesh, mvp, planes, ids, count, out);
+  const auto run = HWY_DISPATCH_TABLE(TransformListSimd)[VertexTableIndex(target)];
+  run(mesh, mvp, planes, ids, count, out);
 }
 
 void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
                          const ClipSpaceVertices& clip, ScreenPosition* screen) {
-  HWY_DISPATCH_TABLE(ProjectWindowSimd)[VertexTableIndex(target)](params, clip, screen);
+  const auto run = HWY_DISPATCH_TABLE(ProjectWindowSimd)[VertexTableIndex(target)];
+  run(params, clip, screen);
 }
 
 }  // namespace tessera::raster::detail

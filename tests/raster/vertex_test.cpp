@@ -3,7 +3,9 @@
 // outcodes must be the same bits for random vertices (fixed seeds) mixed
 // with NaN, Inf, huge coordinates and points on or next to every frame
 // plane, for windows of every length around the lane counts, with holes in
-// the used mask, and for gathered corner lists with ids out of range.
+// the used mask, for whole-mesh ranges, and for gathered corner lists with
+// ids out of range; and the screen projection, snap half-way cases included.
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -180,6 +182,22 @@ TEST(RasterVertex, SimdWindowEqualsScalarOnEveryTarget) {
                                       got);
         for (std::size_t j = 0; j < mesh.num_vertices(); ++j) {
           ExpectSameSlot(want, got, j, hwy::TargetName(target));
+        }
+        // Ranges with slot = vertex (the A-buffer's whole-mesh stage),
+        // ragged at both ends; slots outside the range stay untouched.
+        for (const std::size_t begin : {std::size_t{0}, std::size_t{3}, std::size_t{17}}) {
+          const std::size_t end = mesh.num_vertices() - begin / 2;
+          ClipSpaceVertices range;
+          detail::ResizeClipSpaceVertices(mesh.num_vertices(), range);
+          std::fill(range.outcode.begin(), range.outcode.end(), std::uint16_t{0xFFFF});
+          detail::TransformVertexRange(target, mesh, mvp, planes, begin, end, range);
+          for (std::size_t j = 0; j < mesh.num_vertices(); ++j) {
+            if (j >= begin && j < end) {
+              ExpectSameSlot(want, range, j, hwy::TargetName(target));
+            } else {
+              EXPECT_EQ(range.outcode[j], 0xFFFF) << "slot " << j << " outside the range";
+            }
+          }
         }
       }
     }

@@ -81,7 +81,9 @@ void ResizeClipSpaceVertices(std::size_t n, ClipSpaceVertices& out);
 
 /// TransformVertices for vertices [begin, end) only, into an `out` already
 /// sized for the mesh: the same arithmetic, so ranges may run in parallel.
-void TransformVertexRange(const scene::Mesh& mesh, const glm::dmat4& mvp,
+/// Target 0 runs the scalar code, any other target bit its SIMD kernel
+/// (TransformVertexRangeSimd), the same bits.
+void TransformVertexRange(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                           const FramePlanes& planes, std::size_t begin, std::size_t end,
                           ClipSpaceVertices& out);
 
@@ -106,10 +108,14 @@ void TransformVertexList(std::int64_t target, const scene::Mesh& mesh, const glm
 /// The SIMD kernels of a Highway target (vertex_simd.cpp): one vertex per
 /// double lane in TransformVertexRange's operation order, so each slot equals
 /// the scalar code's bit for bit. The window variant writes all count slots.
+/// (Range: slot = vertex, as TransformVertexRange.)
 /// Throws Error if the build has no code for the target.
 void TransformVertexWindowSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                                const FramePlanes& planes, std::size_t first, std::size_t count,
                                ClipSpaceVertices& out);
+void TransformVertexRangeSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                              const FramePlanes& planes, std::size_t begin, std::size_t end,
+                              ClipSpaceVertices& out);
 void TransformVertexListSimd(std::int64_t target, const scene::Mesh& mesh, const glm::dmat4& mvp,
                              const FramePlanes& planes, const std::uint32_t* ids, std::size_t count,
                              ClipSpaceVertices& out);
