@@ -1,17 +1,21 @@
 // The A-buffer's frame (raster.h RasterizeABuffer): the shared validation,
 // a parallel vertex stage, setup and binning of every triangle chunk (kept
 // for the whole frame, since a tile needs all its opaque triangles before
-// its transparent ones), one task per tile into tile-resident fragment
-// pools (abuffer_tile.cpp), then the tiles' lists gathered in pixel order.
+// its transparent ones), then per band of tile rows one task per tile into
+// tile-resident fragment pools (abuffer_tile.cpp) and the band's lists
+// appended to the frame's in pixel order.
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <time.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -149,75 +153,140 @@ void SetupAndBin(ABufferFrame& f, Stats& stats) {
 // kept until the lists are gathered.
 using ThreadScratch = tbb::enumerable_thread_specific<ABufferScratch>;
 
-void RunTiles(const ABufferFrame& f, const ABufferContext& context, ThreadScratch& scratch,
-              std::vector<ABufferTileResult>& results, Stats& stats) {
-  ScopedTimer timer(stats, "raster.tiles");
-  const TileGrid& g = f.grid;
-  results.resize(g.num_tiles());
-  tbb::enumerable_thread_specific<std::vector<ABufferTriangle>> lists;
-  tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
-    std::vector<ABufferTriangle>& list = lists.local();
-    list.clear();
-    for (const Chunk& c : f.chunks) {
-      for (std::uint32_t r = c.bins.begin[tile]; r < c.bins.begin[tile + 1]; ++r) {
-        list.push_back({&c.batch.triangles[c.bins.refs[r]], c.instance, f.alpha[c.instance]});
-      }
-    }
-    ABufferTileResult& result = results[tile];
-    result.x0 = (tile % g.tiles_x) * g.tile_px;
-    result.y0 = (tile / g.tiles_x) * g.tile_px;
-    result.x1 = std::min(result.x0 + g.tile_px, g.width) - 1;
-    result.y1 = std::min(result.y0 + g.tile_px, g.height) - 1;
-    RasterizeABufferTile(context, list, scratch.local(), result);
-  });
+// The tiles' counts, summed in tile order, and the largest working set.
+struct FrameListCounts : ListCounts {
+  std::size_t pool_bytes = 0;
+};
+
+// CPU time of the calling thread in ns: the tile stage's cost without the
+// time other processes of a shared machine take from it (wall time divided
+// by threads counts that too).
+std::int64_t ThreadCpuNs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return std::int64_t{t.tv_sec} * 1'000'000'000 + t.tv_nsec;
 }
 
-// Copies the tiles' lists into the frame's CSR arrays, in pixel order.
-void Gather(const TileGrid& grid, std::vector<ABufferTileResult>& results, FragmentBuffer& out,
-            Stats& stats) {
-  ScopedTimer timer(stats, "raster.gather");
+// At most as many fragments as the frame can hold: per tile, the pixels its
+// triangles' boxes cover, counted with multiplicity (a triangle adds at most
+// one fragment to a pixel of its box), and never more than the budget per
+// pixel. Reserved up front, the frame's array takes each band's lists as
+// the band finishes and is never moved; pages past the lists' end are
+// address space only, never touched.
+std::size_t FragmentBound(const ABufferFrame& f, const ABufferContext& context) {
+  const TileGrid& g = f.grid;
+  std::vector<std::size_t> bound(static_cast<std::size_t>(g.num_tiles()), 0);
+  tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
+    const int x0 = (tile % g.tiles_x) * g.tile_px, y0 = (tile / g.tiles_x) * g.tile_px;
+    const int x1 = std::min(x0 + g.tile_px, g.width) - 1, y1 = std::min(y0 + g.tile_px, g.height) - 1;
+    const std::size_t cap = static_cast<std::size_t>(x1 - x0 + 1) * (y1 - y0 + 1) *
+                            static_cast<std::size_t>(context.budget);
+    std::size_t n = 0;
+    for (const Chunk& c : f.chunks) {
+      for (std::uint32_t r = c.bins.begin[tile]; r < c.bins.begin[tile + 1] && n < cap; ++r) {
+        const RasterTriangle& t = c.batch.triangles[c.bins.refs[r]];
+        const int w = std::min(t.px_max, x1) - std::max(t.px_min, x0) + 1;
+        const int h = std::min(t.py_max, y1) - std::max(t.py_min, y0) + 1;
+        if (w > 0 && h > 0) n += static_cast<std::size_t>(w) * h;
+      }
+    }
+    bound[static_cast<std::size_t>(tile)] = std::min(n, cap);
+  });
+  std::size_t total = 0;
+  for (std::size_t n : bound) total += n;
+  return total;
+}
+
+// The tile stage and the gather, one band of tile rows at a time: the
+// band's tiles in parallel (their lists in the threads' arenas, reused from
+// band to band, so that only the first band's are fresh memory), then the
+// band's lists appended to the frame's array in pixel order, one tile row
+// span at a time. A band has enough tiles to keep every thread busy.
+void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, FragmentBuffer& out,
+                       FrameListCounts& total, Stats& stats) {
+  const TileGrid& g = f.grid;
+  std::vector<ABufferTileResult> results(static_cast<std::size_t>(g.num_tiles()));
+  ThreadScratch scratch;
+  tbb::enumerable_thread_specific<std::vector<ABufferTriangle>> lists;
+  tbb::enumerable_thread_specific<std::int64_t> cpu_ns(0);
   const std::size_t pixels = out.num_pixels();
   out.first.assign(pixels + 1, 0);
   out.approximated.assign(pixels, 0);
-  for (const ABufferTileResult& r : results) {
-    std::size_t p = 0;
-    for (int y = r.y0; y <= r.y1; ++y) {
-      for (int x = r.x0; x <= r.x1; ++x, ++p) {
-        out.first[out.PixelIndex(x, y) + 1] = r.counts[p];
-        out.approximated[out.PixelIndex(x, y)] = r.approximated[p];
+  out.fragments.clear();
+  {
+    ScopedTimer timer(stats, "raster.gather");
+    ReserveHuge(out.fragments, FragmentBound(f, context));
+  }
+  const int threads = tbb::this_task_arena::max_concurrency();
+  const int band_rows = std::max(1, (8 * threads + g.tiles_x - 1) / std::max(g.tiles_x, 1));
+  for (int row0 = 0; row0 < g.tiles_y; row0 += band_rows) {
+    const int row1 = std::min(row0 + band_rows, g.tiles_y);
+    {
+      ScopedTimer timer(stats, "raster.tiles");
+      for (ABufferScratch& s : scratch) s.arena.Reset();
+      tbb::parallel_for(row0 * g.tiles_x, row1 * g.tiles_x, [&](int tile) {
+        const std::int64_t start = ThreadCpuNs();
+        std::vector<ABufferTriangle>& list = lists.local();
+        list.clear();
+        for (const Chunk& c : f.chunks) {
+          for (std::uint32_t r = c.bins.begin[tile]; r < c.bins.begin[tile + 1]; ++r) {
+            list.push_back({&c.batch.triangles[c.bins.refs[r]], c.instance, f.alpha[c.instance]});
+          }
+        }
+        ABufferTileResult& result = results[static_cast<std::size_t>(tile)];
+        result.x0 = (tile % g.tiles_x) * g.tile_px;
+        result.y0 = (tile / g.tiles_x) * g.tile_px;
+        result.x1 = std::min(result.x0 + g.tile_px, g.width) - 1;
+        result.y1 = std::min(result.y0 + g.tile_px, g.height) - 1;
+        if (context.path == ABufferTilePath::kFast) {
+          RasterizeABufferTile(context, list, scratch.local(), result);
+        } else {
+          RasterizeABufferTileSimple(context, list, scratch.local(), result);
+        }
+        cpu_ns.local() += ThreadCpuNs() - start;
+      });
+    }
+    ScopedTimer timer(stats, "raster.gather");
+    for (int row = row0; row < row1; ++row) {
+      const std::size_t first_tile = static_cast<std::size_t>(row) * g.tiles_x;
+      std::vector<const Fragment*> cursor(static_cast<std::size_t>(g.tiles_x));
+      std::vector<std::size_t> pixel(static_cast<std::size_t>(g.tiles_x), 0);
+      for (int tx = 0; tx < g.tiles_x; ++tx) cursor[tx] = results[first_tile + tx].fragments;
+      for (int y = results[first_tile].y0; y <= results[first_tile].y1; ++y) {
+        for (int tx = 0; tx < g.tiles_x; ++tx) {
+          const ABufferTileResult& r = results[first_tile + tx];
+          std::size_t n = 0;
+          for (int x = r.x0; x <= r.x1; ++x, ++pixel[tx]) {
+            out.first[out.PixelIndex(x, y) + 1] = r.counts[pixel[tx]];
+            out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel[tx]];
+            n += r.counts[pixel[tx]];
+          }
+          out.fragments.insert(out.fragments.end(), cursor[tx], cursor[tx] + n);
+          cursor[tx] += n;
+        }
+      }
+      for (int tx = 0; tx < g.tiles_x; ++tx) {
+        ABufferTileResult& r = results[first_tile + tx];
+        total.insertions += r.list_counts.insertions;  // summed in tile order
+        total.merged += r.list_counts.merged;
+        total.culled += r.list_counts.culled;
+        total.pool_bytes = std::max(total.pool_bytes, r.pool_bytes);
+        r = ABufferTileResult{};
       }
     }
   }
+  stats.timings_ms["raster.tiles_cpu"] +=
+      static_cast<double>(cpu_ns.combine(std::plus<>())) * 1e-6;
+}
+
+// The frame's offsets from the per-pixel counts, and the stats.
+void FinishLists(const FrameListCounts& total, FragmentBuffer& out, Stats& stats) {
+  ScopedTimer timer(stats, "raster.gather");
+  const std::size_t pixels = out.num_pixels();
   std::uint32_t worst = 0;
   for (std::size_t p = 0; p < pixels; ++p) {
     worst = std::max(worst, out.first[p + 1]);
     out.first[p + 1] += out.first[p];
-  }
-  // Appended in pixel order, one tile row span at a time: each fragment is
-  // written once (no zero fill first), into huge-page advised memory.
-  out.fragments.clear();
-  ReserveHuge(out.fragments, out.first[pixels]);
-  std::vector<const Fragment*> cursor(results.size());
-  std::vector<std::size_t> pixel(results.size(), 0);
-  for (std::size_t t = 0; t < results.size(); ++t) cursor[t] = results[t].fragments;
-  for (std::size_t row = 0; row < results.size(); row += grid.tiles_x) {
-    for (int y = results[row].y0; y <= results[row].y1; ++y) {
-      for (std::size_t t = row; t < row + grid.tiles_x; ++t) {
-        const ABufferTileResult& r = results[t];
-        std::size_t n = 0;
-        for (int x = r.x0; x <= r.x1; ++x) n += r.counts[pixel[t]++];
-        out.fragments.insert(out.fragments.end(), cursor[t], cursor[t] + n);
-        cursor[t] += n;
-      }
-    }
-  }
-  ListCounts total;  // summed in tile order
-  std::size_t pool_bytes = 0;
-  for (const ABufferTileResult& r : results) {
-    total.insertions += r.list_counts.insertions;
-    total.merged += r.list_counts.merged;
-    total.culled += r.list_counts.culled;
-    pool_bytes = std::max(pool_bytes, r.pool_bytes);
   }
   std::int64_t overflow = 0;
   for (std::uint8_t a : out.approximated) overflow += a;
@@ -232,7 +301,7 @@ void Gather(const TileGrid& grid, std::vector<ABufferTileResult>& results, Fragm
   stats.Add("abuffer.memory.bytes", static_cast<std::int64_t>(bytes));
   stats.Add("abuffer.memory.worst_pixel_bytes",
             static_cast<std::int64_t>(worst * sizeof(Fragment) + fixed_bytes));
-  stats.Add("abuffer.memory.tile_pool_bytes", static_cast<std::int64_t>(pool_bytes));
+  stats.Add("abuffer.memory.tile_pool_bytes", static_cast<std::int64_t>(total.pool_bytes));
   char avg[32];
   std::snprintf(avg, sizeof avg, "%.3f", pixels ? static_cast<double>(bytes) / pixels : 0.0);
   stats.info["abuffer.memory.avg_pixel_bytes"] = avg;
@@ -241,22 +310,22 @@ void Gather(const TileGrid& grid, std::vector<ABufferTileResult>& results, Fragm
 void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& out, Stats& stats) {
   PlanChunks(f, stats);
   SetupAndBin(f, stats);
-  std::vector<ABufferTileResult> results;
-  ThreadScratch scratch;
-  RunTiles(f, context, scratch, results, stats);
+  FrameListCounts total;
+  RunTilesAndGather(f, context, out, total, stats);
   SetupCounts counts;
   std::int64_t input = 0;
   for (const Chunk& c : f.chunks) AccumulateCounts(counts, c.batch.counts);
   for (const scene::Mesh* mesh : f.meshes)
     input += static_cast<std::int64_t>(mesh->num_triangles());
   AddTriangleCounts(counts, input, stats);
-  Gather(f.grid, results, out, stats);
+  FinishLists(total, out, stats);
 }
 
 }  // namespace
 
-void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
-                      const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats) {
+void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptions& options,
+                                    const SamplePattern& pattern, const ABufferTargets& targets,
+                                    ABufferTilePath path, Stats& stats) {
   Validate(scene, options, pattern, targets);
   ABufferFrame f;
   f.scene = &scene;
@@ -278,6 +347,7 @@ void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
   FillSampleOffsets(f.sample, offsets);
   context.offsets = &offsets;
   context.budget = options.abuffer_budget;
+  context.path = path;
   context.opaque = targets.opaque;
   FragmentBuffer& out = *targets.fragments;
   out.width = scene.width;
@@ -291,7 +361,8 @@ void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
     }
   });
   for (const char* key :
-       {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles", "raster.gather"}) {
+       {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles", "raster.tiles_cpu",
+        "raster.gather"}) {
     stats.timings_ms[key] += 0.0;  // reported even for an empty scene
   }
   const int threads = ResolveThreads(options.threads);
@@ -300,6 +371,12 @@ void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
   stats.counts["threads"] = threads;
   stats.info["engine"] = "abuffer";
   stats.info["isa"] = context.kernel.name;
+}
+
+void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
+                      const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats) {
+  detail::RasterizeABufferOnPath(scene, options, pattern, targets, detail::ABufferTilePath::kFast,
+                                 stats);
 }
 
 }  // namespace tessera::raster

@@ -4,6 +4,7 @@
 // "The A-buffer, an antialiased hidden surface method", section 3).
 #include <algorithm>
 #include <bit>
+#include <cstdint>
 
 #include "raster/detail/abuffer.h"
 
@@ -98,6 +99,45 @@ void InsertFragment(DepthFormat format, int budget, std::uint64_t full_mask, con
     ++counts.merged;
     list.approximated = true;
   }
+}
+
+void SettleList(DepthFormat format, int budget, std::uint64_t full_mask, PixelList& list,
+                Fragment* replay) {
+  list.arrival_order = false;
+  Fragment* s = list.slots;
+  const int n = list.count;
+  bool plain = true;  // distinct surfaces, no NaN depth
+  for (int i = 0; i < n && plain; ++i) {
+    plain = s[i].depth == s[i].depth;
+    for (int j = 0; j < i && plain; ++j) plain = !SameSurface(s[i], s[j]);
+  }
+  if (plain) {
+    // Insertion sort: what InsertFragment's Resort does for each arrival.
+    for (int i = 1; i < n; ++i) {
+      const Fragment f = s[i];
+      int j = i;
+      for (; j > 0 && FragmentBefore(format, f, s[j - 1]); --j) s[j] = s[j - 1];
+      s[j] = f;
+    }
+    return;
+  }
+  std::copy(s, s + n, replay);
+  list.count = 0;
+  // Transparent fragments, at most the budget of them: nothing is culled or
+  // merged by overflow, so the counts have nothing to add.
+  ListCounts unused;
+  for (int i = 0; i < n; ++i) InsertFragment(format, budget, full_mask, replay[i], list, unused);
+}
+
+void AppendFragment(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
+                    PixelList& list, ListCounts& counts, Fragment* replay) {
+  if (list.arrival_order && list.count < budget) {
+    ++counts.insertions;
+    list.slots[list.count++] = f;
+    return;
+  }
+  if (list.arrival_order) SettleList(format, budget, full_mask, list, replay);
+  InsertFragment(format, budget, full_mask, f, list, counts);
 }
 
 }  // namespace tessera::raster::detail

@@ -8,6 +8,7 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 
@@ -106,6 +107,49 @@ void DepthsSimd(const DepthPixel& p, float* out) {
   for (std::size_t k = 0; k < samples; k += lanes) hn::StoreU(LaneDepths(p, k), df, out + k);
 }
 
+void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& out) {
+  const DD dd;
+  const DF df;
+  const std::size_t lanes = hn::Lanes(dd);
+  const std::size_t samples = static_cast<std::size_t>(p.offsets->samples);
+  const std::uint64_t lane_bits = lanes >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << lanes) - 1;
+  // Masked-off lanes hold infinities, which never win a min or max over a
+  // non-empty front (the depths are clamped to [0, 1]).
+  const auto inf = hn::Set(df, HUGE_VALF), minus_inf = hn::Set(df, -HUGE_VALF);
+  auto lo = inf, hi = minus_inf;
+  std::uint64_t front = 0, undecided = 0;
+  for (std::size_t k = 0; k < samples; k += lanes) {
+    // At most 8 lanes: one byte of the mask holds them.
+    const std::uint8_t bits = static_cast<std::uint8_t>((p.mask >> k) & lane_bits);
+    if (bits == 0) continue;
+    const auto covered = hn::LoadMaskBits(df, &bits);
+    const auto d = LaneDepths(p, k);
+    const auto o = hn::LoadU(df, opaque + k);
+    const auto closer = hn::And(covered, p.reversed ? hn::Gt(d, o) : hn::Lt(d, o));
+    const auto farther = p.reversed ? hn::Gt(o, d) : hn::Lt(o, d);
+    const auto open = hn::AndNot(hn::Or(closer, farther), covered);
+    std::uint8_t packed[8] = {};
+    hn::StoreMaskBits(df, closer, packed);
+    front |= static_cast<std::uint64_t>(packed[0]) << k;
+    hn::StoreMaskBits(df, open, packed);
+    undecided |= static_cast<std::uint64_t>(packed[0]) << k;
+    lo = hn::Min(lo, hn::IfThenElse(closer, d, inf));
+    hi = hn::Max(hi, hn::IfThenElse(closer, d, minus_inf));
+  }
+  alignas(64) float lo_lanes[8], hi_lanes[8];
+  hn::Store(lo, df, lo_lanes);
+  hn::Store(hi, df, hi_lanes);
+  float low = lo_lanes[0], high = hi_lanes[0];
+  for (std::size_t i = 1; i < lanes; ++i) {
+    low = std::min(low, lo_lanes[i]);
+    high = std::max(high, hi_lanes[i]);
+  }
+  out.front = front;
+  out.undecided = undecided;
+  out.nearest = p.reversed ? high : low;
+  out.farthest = p.reversed ? low : high;
+}
+
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -119,6 +163,7 @@ HWY_EXPORT(CoverageMaskRowSimd);
 HWY_EXPORT(MaskCompiledTarget);
 HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
+HWY_EXPORT(FrontSamplesSimd);
 
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
   const std::size_t index = TableIndex(target);
@@ -138,7 +183,8 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
                     hwy::TargetName(target));
   }
   return DepthKernel{HWY_DISPATCH_TABLE(DepthTestSimd)[index],
-                     HWY_DISPATCH_TABLE(DepthsSimd)[index]};
+                     HWY_DISPATCH_TABLE(DepthsSimd)[index],
+                     HWY_DISPATCH_TABLE(FrontSamplesSimd)[index]};
 }
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {
@@ -163,6 +209,29 @@ void DepthTestReference(const RasterTriangle& t, const SampleContext& context,
     if (!Closer(context.format, d, depth[s])) continue;
     depth[s] = d;
     owner[s] = pixel.id;
+  }
+}
+
+void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context,
+                           const DepthPixel& pixel, const float* opaque, FrontSamples& out) {
+  const int bits = context.subpixel_bits;
+  out = FrontSamples{};
+  for (std::uint64_t m = pixel.mask; m != 0; m &= m - 1) {
+    const int s = std::countr_zero(m);
+    const std::int64_t sx = SampleToFixed(pixel.px, (*context.sample_x)[s], bits);
+    const std::int64_t sy = SampleToFixed(pixel.py, (*context.sample_y)[s], bits);
+    const float d = SampleDepth(t, sx, sy, bits, context.format);
+    if (Closer(context.format, d, opaque[s])) {
+      if (out.front == 0) {
+        out.nearest = out.farthest = d;
+      } else {
+        if (Closer(context.format, d, out.nearest)) out.nearest = d;
+        if (Closer(context.format, out.farthest, d)) out.farthest = d;
+      }
+      out.front |= std::uint64_t{1} << s;
+    } else if (!Closer(context.format, opaque[s], d)) {
+      out.undecided |= std::uint64_t{1} << s;
+    }
   }
 }
 

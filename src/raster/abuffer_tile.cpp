@@ -1,102 +1,57 @@
-// The A-buffer's tile stage (detail/abuffer_tile.h). Three phases over the
-// tile's bin, so that the result does not depend on submission order:
-//  1. opaque triangles: per-sample depth test (strict, so ties keep the
-//     earlier triangle, i.e. the lower mesh and primitive id), as the z-buffer;
-//  2. transparent triangles: per pixel a fragment of the samples it covers in
-//     front of the opaque surface there (per-sample depth resolution),
-//     inserted into the pixel's list (merging one surface's pieces);
-//  3. each pixel's opaque samples grouped by surface into opaque fragments,
-//     inserted last; the lists are copied out.
-// Coverage comes from the SIMD mask kernel per pixel row, after the tiled
-// engine's 8x8 block descent (trivial reject / trivial accept).
+// The A-buffer's tile stage, fast path (detail/abuffer_tile.h
+// RasterizeABufferTile): the lists of RasterizeABufferTileSimple, bit for
+// bit, with the work arranged for the cache and SIMD lanes. Per sub-tile of
+// kABufferSubTilePx pixels, the same three phases (opaque per-sample depth
+// test; transparent fragments; each pixel's opaque samples as fragments), but
+//  - the sub-tile's lists and per-sample depth and owner fit in the core's
+//    L2 cache while its triangles run (a whole 64 px tile's do not: each list
+//    access missed it);
+//  - a transparent fragment is appended to its pixel's list in arrival order
+//    and each list sorted once before phase 3 (SettleList), instead of a
+//    sorted insertion per fragment;
+//  - the front test against the opaque surface and the nearest and farthest
+//    depth of a transparent fragment come from one SIMD kernel per pixel
+//    (f32 formats; ties, zero depths and u24/u16 take the scalar loop).
 #include "raster/detail/abuffer_tile.h"
 
 #include <sys/mman.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <bit>
 #include <cmath>
-
-#include "raster/detail/fixed.h"
-#include "raster/detail/tiled.h"
+#include <cstdint>
 
 namespace tessera::raster::detail {
 
 namespace {
 
-struct TileRect {
-  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
-  int width() const { return x1 - x0 + 1; }
-  int height() const { return y1 - y0 + 1; }
-};
-
-// Calls fn(px, py, mask) for every pixel of the tile the triangle covers at
-// some sample, in row-major order within each 8x8 block.
-template <typename Fn>
-void ForEachCoveredPixel(const ABufferContext& context, const TileRect& tile,
-                         const RasterTriangle& t, ABufferScratch& scratch, Fn fn) {
-  const int x0 = std::max(t.px_min, tile.x0), x1 = std::min(t.px_max, tile.x1);
-  const int y0 = std::max(t.py_min, tile.y0), y1 = std::min(t.py_max, tile.y1);
-  if (x0 > x1 || y0 > y1) return;
-  FillMaskTable(t, *context.sample, scratch.table);
-  MaskRow row{&t, &scratch.table, context.sample->subpixel_bits, 0, -1, 0};
-  for (int by = tile.y0 + (y0 - tile.y0) / kBlockPx * kBlockPx; by <= y1; by += kBlockPx) {
-    for (int bx = tile.x0 + (x0 - tile.x0) / kBlockPx * kBlockPx; bx <= x1; bx += kBlockPx) {
-      const int bx0 = std::max(bx, x0), bx1 = std::min(bx + kBlockPx - 1, x1);
-      const int by0 = std::max(by, y0), by1 = std::min(by + kBlockPx - 1, y1);
-      const BlockClass c = ClassifyBlock(t, *context.sample, bx0, bx1, by0, by1);
-      if (c.reject) continue;
-      for (int py = by0; py <= by1; ++py) {
-        if (c.full) {
-          for (int px = bx0; px <= bx1; ++px) fn(px, py, context.full_mask);
-          continue;
-        }
-        row.x0 = bx0;
-        row.x1 = bx1;
-        row.py = py;
-        context.kernel.run(row, scratch.masks.data());
-        for (int px = bx0; px <= bx1; ++px) {
-          if (const std::uint64_t m = scratch.masks[px - bx0]; m != 0) fn(px, py, m);
-        }
-      }
-    }
-  }
-}
-
-// Fixed-point position of sample s of pixel (px, py).
-struct SamplePoint {
-  std::int64_t x, y;
-};
-SamplePoint PointOf(const SampleContext& c, int px, int py, int s) {
-  return {SampleToFixed(px, (*c.sample_x)[s], c.subpixel_bits),
-          SampleToFixed(py, (*c.sample_y)[s], c.subpixel_bits)};
-}
-
-glm::dvec3 BaryAt(const RasterTriangle& t, const SamplePoint& p) {
-  return PerspectiveBary(t, EvaluateEdge(t.edges[0], p.x, p.y), EvaluateEdge(t.edges[1], p.x, p.y),
-                         EvaluateEdge(t.edges[2], p.x, p.y));
-}
-
-class TileRun {
+class FastRun {
  public:
-  TileRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
-          ABufferScratch& scratch, const TileRect& tile)
+  // `area` is the sub-tile of `tile` whose samples are in the scratch.
+  FastRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
+          ABufferScratch& scratch, const TileRect& tile, const TileRect& area)
       : c_(context),
         sc_(*context.sample),
         tris_(triangles),
         s_(scratch),
         tile_(tile),
+        area_(area),
         samples_(static_cast<int>(sc_.sample_x->size())),
         unit_(std::ldexp(1.0, -sc_.subpixel_bits)),
         float_depth_(sc_.format == DepthFormat::kF32 || sc_.format == DepthFormat::kF32Reversed),
         reversed_(sc_.format == DepthFormat::kF32Reversed) {}
 
+  bool Touches(const RasterTriangle& t) const {
+    return t.px_min <= area_.x1 && t.px_max >= area_.x0 && t.py_min <= area_.y1 &&
+           t.py_max >= area_.y0;
+  }
+
   void Opaque(std::uint32_t i) {
     const RasterTriangle& t = *tris_[i].triangle;
+    if (!Touches(t)) return;
     if (float_depth_) {
       DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
-      ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
+      ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
         const std::size_t base = SampleBase(px, py);
         pixel.px = px;
         pixel.py = py;
@@ -105,12 +60,11 @@ class TileRun {
       });
       return;
     }
-    ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
+    ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
       const std::size_t base = SampleBase(px, py);
       for (std::uint64_t m = mask; m != 0; m &= m - 1) {
         const int s = std::countr_zero(m);
-        const SamplePoint p = PointOf(sc_, px, py, s);
-        const float d = Depth(t, p);
+        const float d = Depth(t, PointOf(sc_, px, py, s));
         if (!Closer(sc_.format, d, s_.depth[base + s])) continue;
         s_.depth[base + s] = d;
         s_.owner[base + s] = i;
@@ -121,19 +75,35 @@ class TileRun {
   void Transparent(std::uint32_t i, ListCounts& counts) {
     const ABufferTriangle& tri = tris_[i];
     const RasterTriangle& t = *tri.triangle;
+    if (!Touches(t)) return;
     DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
-    ForEachCoveredPixel(c_, tile_, t, s_, [&](int px, int py, std::uint64_t mask) {
+    ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
       const std::size_t base = SampleBase(px, py);
-      if (float_depth_) {
-        pixel.px = px;
-        pixel.py = py;
-        pixel.mask = mask;
-        c_.depth.depths(pixel, s_.lane_depths.data());
-      }
       Fragment f;
       f.mesh_id = tri.mesh_id;
       f.prim_id = t.prim;
       f.alpha = tri.alpha;
+      if (float_depth_) {
+        pixel.px = px;
+        pixel.py = py;
+        pixel.mask = mask;
+        FrontSamples front;
+        c_.depth.front(pixel, s_.depth.data() + base, front);
+        // Zero depths (+0 and -0 compare equal, and the scalar fold keeps
+        // the first) and undecided samples take the scalar loop.
+        if (front.undecided == 0 && front.nearest != 0.0f && front.farthest != 0.0f) {
+          if (front.front == 0) return;
+          const glm::dvec3 b = BaryAt(t, PointOf(sc_, px, py, std::countr_zero(front.front)));
+          f.b1 = static_cast<float>(b.y);
+          f.b2 = static_cast<float>(b.z);
+          f.depth = front.nearest;
+          f.depth_far = front.farthest;
+          f.coverage = front.front;
+          Append(f, px, py, counts);
+          return;
+        }
+        c_.depth.depths(pixel, s_.lane_depths.data());
+      }
       for (std::uint64_t m = mask; m != 0; m &= m - 1) {
         const int s = std::countr_zero(m);
         const SamplePoint p = PointOf(sc_, px, py, s);
@@ -150,13 +120,17 @@ class TileRun {
         }
         f.coverage |= std::uint64_t{1} << s;
       }
-      if (f.coverage == 0) return;
-      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts);
+      if (f.coverage != 0) Append(f, px, py, counts);
     });
   }
 
-  // Phase 3 for one pixel: its opaque samples as one fragment per surface.
+  // Phase 3 for one pixel: its list settled, then its opaque samples as one
+  // fragment per surface.
   void OpaqueFragments(int px, int py, ListCounts& counts) {
+    PixelList& list = List(px, py);
+    if (list.arrival_order) {
+      SettleList(sc_.format, c_.budget, c_.full_mask, list, s_.replay.data());
+    }
     const std::size_t base = SampleBase(px, py);
     std::uint64_t left = 0;
     for (int s = 0; s < samples_; ++s) {
@@ -182,9 +156,15 @@ class TileRun {
         f.coverage |= std::uint64_t{1} << s;
       }
       left &= ~f.coverage;
-      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts);
+      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
     }
     if (c_.opaque != nullptr) WriteOpaque(px, py, base);
+  }
+
+ private:
+  void Append(const Fragment& f, int px, int py, ListCounts& counts) {
+    AppendFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts,
+                   s_.replay.data());
   }
 
   // SampleDepth (tile.h) inline, the same operations: the sample in pixels
@@ -200,9 +180,8 @@ class TileRun {
     return s_.lists[static_cast<std::size_t>(py - tile_.y0) * tile_.width() + (px - tile_.x0)];
   }
 
- private:
   std::size_t SampleBase(int px, int py) const {
-    return (static_cast<std::size_t>(py - tile_.y0) * tile_.width() + (px - tile_.x0)) * samples_;
+    return (static_cast<std::size_t>(py - area_.y0) * area_.width() + (px - area_.x0)) * samples_;
   }
 
   // Whether a transparent sample at depth d lies in front of the opaque
@@ -236,24 +215,20 @@ class TileRun {
   const SampleContext& sc_;
   const std::vector<ABufferTriangle>& tris_;
   ABufferScratch& s_;
-  TileRect tile_;
+  TileRect tile_;  // the lists' pixels
+  TileRect area_;  // the samples' pixels
   int samples_;
   double unit_;       // pixels per sub-pixel unit
   bool float_depth_;  // f32 formats store the float of d, no quantization
   bool reversed_;
 };
 
-void PrepareScratch(const ABufferContext& context, const TileRect& tile, ABufferScratch& s) {
-  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
-  const std::size_t samples = pixels * context.sample->sample_x->size();
-  s.depth.assign(samples + kDepthLanePad, ClearDepth(context.sample->format));
-  s.owner.assign(samples + kDepthLanePad, kNoHit);
-  s.lane_depths.resize(MaskTable::kPadded);
-  const std::size_t slots = static_cast<std::size_t>(context.budget) + 1;
-  if (s.pool.size() < pixels * slots) s.pool.resize(pixels * slots);
-  s.lists.assign(pixels, PixelList{});
-  for (std::size_t p = 0; p < pixels; ++p) s.lists[p].slots = s.pool.data() + p * slots;
-  s.masks.resize(kBlockPx);
+// The sub-tile's per-sample opaque depth and owner cleared.
+void ClearSamples(const ABufferContext& context, const TileRect& area, ABufferScratch& s) {
+  const std::size_t samples =
+      static_cast<std::size_t>(area.width()) * area.height() * context.sample->sample_x->size();
+  std::fill_n(s.depth.begin(), samples + kDepthLanePad, ClearDepth(context.sample->format));
+  std::fill_n(s.owner.begin(), samples + kDepthLanePad, kNoHit);
 }
 
 }  // namespace
@@ -275,39 +250,43 @@ Fragment* FragmentArena::Reserve(std::size_t n) {
   // 2^20 fragments (40 MiB of address space, touched only as filled) hold
   // a few hundred tiles of ordinary depth complexity.
   constexpr std::size_t kChunk = std::size_t{1} << 20;
-  if (chunks_.empty() || chunks_.back().capacity() - chunks_.back().size() < n) {
+  while (current_ < chunks_.size() &&
+         chunks_[current_].capacity() - chunks_[current_].size() < n) {
+    ++current_;
+  }
+  if (current_ == chunks_.size()) {
     std::vector<Fragment>& chunk = chunks_.emplace_back();
     chunk.reserve(std::max(kChunk, n));
     AdviseHugePages(chunk.data(), chunk.capacity() * sizeof(Fragment));
   }
-  return chunks_.back().data() + chunks_.back().size();
+  return chunks_[current_].data() + chunks_[current_].size();
 }
 
-void RasterizeABufferTile(const ABufferContext& context,
-                          const std::vector<ABufferTriangle>& triangles, ABufferScratch& scratch,
-                          ABufferTileResult& result) {
-  const TileRect tile{result.x0, result.y0, result.x1, result.y1};
-  PrepareScratch(context, tile, scratch);
-  TileRun run(context, triangles, scratch, tile);
-  for (std::uint32_t i = 0; i < triangles.size(); ++i) {
-    if (triangles[i].alpha >= 1.0f) run.Opaque(i);
-  }
-  for (std::uint32_t i = 0; i < triangles.size(); ++i) {
-    if (triangles[i].alpha < 1.0f) run.Transparent(i, result.list_counts);
-  }
+void PrepareScratch(const ABufferContext& context, const TileRect& tile, std::size_t sample_pixels,
+                    ABufferScratch& s) {
+  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
+  const std::size_t samples = sample_pixels * context.sample->sample_x->size();
+  s.depth.assign(samples + kDepthLanePad, ClearDepth(context.sample->format));
+  s.owner.assign(samples + kDepthLanePad, kNoHit);
+  s.lane_depths.resize(MaskTable::kPadded);
+  const std::size_t slots = static_cast<std::size_t>(context.budget) + 1;
+  if (s.pool.size() < pixels * slots) s.pool.resize(pixels * slots);
+  s.replay.resize(slots);
+  s.lists.assign(pixels, PixelList{});
+  for (std::size_t p = 0; p < pixels; ++p) s.lists[p].slots = s.pool.data() + p * slots;
+  s.masks.resize(kBlockPx);
+}
+
+void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result) {
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.assign(pixels, 0);
   result.approximated.assign(pixels, 0);
   std::size_t total = 0;
-  for (int py = tile.y0; py <= tile.y1; ++py) {
-    for (int px = tile.x0; px <= tile.x1; ++px) {
-      run.OpaqueFragments(px, py, result.list_counts);
-      const PixelList& list = run.List(px, py);
-      const std::size_t p = static_cast<std::size_t>(py - tile.y0) * tile.width() + (px - tile.x0);
-      result.counts[p] = static_cast<std::uint32_t>(list.count);
-      result.approximated[p] = list.approximated ? 1 : 0;
-      total += static_cast<std::size_t>(list.count);
-    }
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const PixelList& list = scratch.lists[p];
+    result.counts[p] = static_cast<std::uint32_t>(list.count);
+    result.approximated[p] = list.approximated ? 1 : 0;
+    total += static_cast<std::size_t>(list.count);
   }
   result.fragments = scratch.arena.Reserve(total);
   for (std::size_t p = 0; p < pixels; ++p) {
@@ -316,6 +295,32 @@ void RasterizeABufferTile(const ABufferContext& context,
   }
   result.pool_bytes = scratch.pool.size() * sizeof(Fragment) +
                       scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
+}
+
+void RasterizeABufferTile(const ABufferContext& context,
+                          const std::vector<ABufferTriangle>& triangles, ABufferScratch& scratch,
+                          ABufferTileResult& result) {
+  const TileRect tile{result.x0, result.y0, result.x1, result.y1};
+  constexpr int kSub = kABufferSubTilePx;
+  PrepareScratch(context, tile, static_cast<std::size_t>(kSub) * kSub, scratch);
+  for (PixelList& list : scratch.lists) list.arrival_order = true;
+  for (int y0 = tile.y0; y0 <= tile.y1; y0 += kSub) {
+    for (int x0 = tile.x0; x0 <= tile.x1; x0 += kSub) {
+      const TileRect area{x0, y0, std::min(x0 + kSub - 1, tile.x1), std::min(y0 + kSub - 1, tile.y1)};
+      ClearSamples(context, area, scratch);
+      FastRun run(context, triangles, scratch, tile, area);
+      for (std::uint32_t i = 0; i < triangles.size(); ++i) {
+        if (triangles[i].alpha >= 1.0f) run.Opaque(i);
+      }
+      for (std::uint32_t i = 0; i < triangles.size(); ++i) {
+        if (triangles[i].alpha < 1.0f) run.Transparent(i, result.list_counts);
+      }
+      for (int py = area.y0; py <= area.y1; ++py) {
+        for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
+      }
+    }
+  }
+  CopyOutLists(tile, scratch, result);
 }
 
 }  // namespace tessera::raster::detail

@@ -77,6 +77,7 @@ struct ABufferTargets {
 /// abuffer.memory.worst_pixel_bytes, abuffer.memory.tile_pool_bytes (one
 /// tile's working set); info abuffer.memory.avg_pixel_bytes, engine=abuffer,
 /// isa; timings raster.vertex, raster.setup, raster.bin, raster.tiles,
+/// raster.tiles_cpu (the tile stage's CPU time summed over its threads),
 /// raster.gather. Throws Error for more than 64 samples, a budget outside
 /// 1..1024, a material opacity outside [0, 1] or depth_test off.
 void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,

@@ -91,17 +91,35 @@ using DepthTestFn = void (*)(const DepthPixel& pixel, float* depth, std::uint32_
 /// whatever the mask (out holds samples + kDepthLanePad floats).
 using DepthsFn = void (*)(const DepthPixel& pixel, float* out);
 
+/// A transparent fragment's samples against the opaque surface (the fast
+/// tile path): of the pixel's mask, `front` holds the samples whose depth is
+/// strictly closer than opaque[s] and `undecided` those neither closer nor
+/// farther (equal depths, whose order the surfaces' ids decide, and NaN);
+/// nearest and farthest are the closest and farthest depth over `front`
+/// (meaningless when it is empty).
+struct FrontSamples {
+  std::uint64_t front = 0;
+  std::uint64_t undecided = 0;
+  float nearest = 0.0f, farthest = 0.0f;
+};
+/// The front test of one pixel; `opaque` holds its samples and kDepthLanePad
+/// entries past them (loaded, ignored).
+using FrontFn = void (*)(const DepthPixel& pixel, const float* opaque, FrontSamples& out);
+
 struct DepthKernel {
   DepthTestFn test = nullptr;
   DepthsFn depths = nullptr;
+  FrontFn front = nullptr;
 };
 
 /// The depth kernels of a Highway target bit (as ChooseMaskKernel).
 DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where);
 
-/// Scalar references of the two kernels, by SampleDepth itself.
+/// Scalar references of the kernels, by SampleDepth itself.
 void DepthTestReference(const RasterTriangle& t, const SampleContext& context,
                         const DepthPixel& pixel, float* depth, std::uint32_t* owner);
+void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context,
+                           const DepthPixel& pixel, const float* opaque, FrontSamples& out);
 
 /// DepthCloser of core, inline: the per-sample loops and the list compare
 /// depths far too often for a call each.
@@ -125,6 +143,9 @@ struct PixelList {
   Fragment* slots = nullptr;
   int count = 0;
   bool approximated = false;
+  /// slots[0, count) are in arrival order, neither merged nor sorted yet
+  /// (AppendFragment); SettleList makes them InsertFragment's list.
+  bool arrival_order = false;
 };
 
 /// What insertions did, for stats.
@@ -143,5 +164,21 @@ struct ListCounts {
 /// marked approximated).
 void InsertFragment(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
                     PixelList& list, ListCounts& counts);
+
+/// InsertFragment deferred, for transparent fragments (alpha < 1, which
+/// neither cull nor, while a list holds at most `budget` of them, overflow):
+/// f is appended in arrival order; a list about to exceed the budget is
+/// settled first and f inserted. `replay` holds `budget` fragments.
+void AppendFragment(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
+                    PixelList& list, ListCounts& counts, Fragment* replay);
+
+/// Turns an arrival-order list into exactly the list InsertFragment would
+/// have built from the same fragments in the same order: sorted, when its
+/// fragments are of distinct surfaces and no depth is NaN (FragmentBefore is
+/// then a total order, and insertion only sorts); else replayed through
+/// InsertFragment (the fan pieces of a clipped triangle, which merge).
+/// `replay` holds list.count fragments.
+void SettleList(DepthFormat format, int budget, std::uint64_t full_mask, PixelList& list,
+                Fragment* replay);
 
 }  // namespace tessera::raster::detail

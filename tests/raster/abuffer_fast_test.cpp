@@ -1,0 +1,269 @@
+// The A-buffer's fast tile path against its oracles, bit for bit: the SIMD
+// front test (detail/abuffer.h FrontSamples) against its scalar reference
+// on every target; deferred insertion (AppendFragment, SettleList) against
+// InsertFragment on random fragment sequences; and whole frames of the fast
+// path (RasterizeABufferTile) against the simple one
+// (RasterizeABufferTileSimple) on random scenes with fixed seeds, for every
+// target, pattern, depth format, budget (overflow included) and tile size.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "raster/detail/abuffer.h"
+#include "raster/detail/abuffer_tile.h"
+#include "raster/detail/fixed.h"
+#include "raster/detail/simd.h"
+#include "raster/raster.h"
+#include "raster/test_oracle.h"
+
+namespace tessera::raster {
+namespace {
+
+// n random triangles over `instances` instances (odd ones transparent with
+// opacity 0.4), some of them crossing the near plane (clipped into fan
+// pieces of one primitive) and some sharing one depth plane (equal depths).
+scene::Scene RandomScene(std::uint64_t seed, int n, int width, int height, int instances) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  scene::Scene s = testing::MakeScene(width, height, testing::Camera90());
+  for (int i = 0; i < instances; ++i) {
+    scene::Mesh m;
+    for (int t = 0; t < n / instances; ++t) {
+      const double size = (t % 5 == 0) ? 1.5 : 0.3;
+      glm::dvec3 c(u(rng) * 3, u(rng) * 3, -4 + 3.2 * u(rng));
+      if (t % 11 == 0) {
+        // Across the near plane (0.5): clipped into fan pieces.
+        c = glm::dvec3(u(rng) * 0.4, u(rng) * 0.4, -0.6);
+        testing::AddTriangle(m, c + glm::dvec3(-0.5, -0.4, 0.45), c + glm::dvec3(0.5, -0.3, -0.5),
+                             c + glm::dvec3(0.1, 0.5, 0.1 * u(rng)));
+        continue;
+      }
+      if (t % 7 == 0) {
+        // Parallel to the image plane at a depth every instance shares.
+        c.z = -3.0;
+        testing::AddTriangle(m, c + size * glm::dvec3(u(rng), u(rng), 0),
+                             c + size * glm::dvec3(u(rng), u(rng), 0),
+                             c + size * glm::dvec3(u(rng), u(rng), 0));
+        continue;
+      }
+      testing::AddTriangle(m, c + size * glm::dvec3(u(rng), u(rng), u(rng)),
+                           c + size * glm::dvec3(u(rng), u(rng), u(rng)),
+                           c + size * glm::dvec3(u(rng), u(rng), u(rng)));
+    }
+    testing::AddInstance(s, m, glm::dmat4(1.0));
+    s.instances.back().material.opacity = (i % 2 == 1) ? 0.4f : 1.0f;
+  }
+  return s;
+}
+
+void ExpectSameLists(const FragmentBuffer& a, const FragmentBuffer& b, const std::string& what) {
+  ASSERT_EQ(a.first, b.first) << what;
+  ASSERT_EQ(a.approximated, b.approximated) << what;
+  ASSERT_EQ(a.fragments.size(), b.fragments.size()) << what;
+  for (std::size_t i = 0; i < a.fragments.size(); ++i) {
+    const Fragment& x = a.fragments[i];
+    const Fragment& y = b.fragments[i];
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth), std::bit_cast<std::uint32_t>(y.depth))
+        << what << " fragment " << i;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth_far), std::bit_cast<std::uint32_t>(y.depth_far))
+        << what << " fragment " << i;
+    ASSERT_EQ(x.mesh_id, y.mesh_id) << what << " fragment " << i;
+    ASSERT_EQ(x.prim_id, y.prim_id) << what << " fragment " << i;
+    ASSERT_EQ(x.coverage, y.coverage) << what << " fragment " << i;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.alpha), std::bit_cast<std::uint32_t>(y.alpha)) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b1), std::bit_cast<std::uint32_t>(y.b1)) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b2), std::bit_cast<std::uint32_t>(y.b2)) << what;
+  }
+}
+
+// The isa names this build and CPU run.
+std::vector<std::string> RunnableIsas() {
+  std::vector<std::string> out;
+  for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
+    RenderOptions o;
+    o.method = Method::kABuffer;
+    o.isa = isa;
+    FragmentBuffer f;
+    Stats stats;
+    try {
+      RasterizeABuffer(testing::MakeScene(8, 8, testing::Camera90()), o, SamplePattern::Center(),
+                       {&f, nullptr}, stats);
+    } catch (const Error&) {
+      continue;
+    }
+    out.push_back(isa);
+  }
+  return out;
+}
+
+TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
+  std::mt19937_64 rng(73);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pixel(-50, 2000);
+  constexpr std::size_t kPad = detail::kDepthLanePad;
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
+      std::vector<std::int64_t> xs, ys;
+      const SamplePattern pattern = *SamplePattern::Standard(n);
+      for (const glm::dvec2& o : pattern.offsets) {
+        xs.push_back(detail::OffsetToFixed(o.x, 8));
+        ys.push_back(detail::OffsetToFixed(o.y, 8));
+      }
+      detail::SampleContext context;
+      context.format = format;
+      context.sample_x = &xs;
+      context.sample_y = &ys;
+      detail::SampleOffsets offsets;
+      detail::FillSampleOffsets(context, offsets);
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        for (int trial = 0; trial < 200; ++trial) {
+          detail::RasterTriangle t;
+          // Planes past [0, 1] clamp to 0 or 1 (zero depths, equal depths).
+          t.depth = {pixel(rng) * 1.0, pixel(rng) * 1.0, 0.5 + 0.7 * u(rng), 1e-3 * u(rng),
+                     (trial % 9 == 0) ? 0.0 : 1e-3 * u(rng)};
+          detail::DepthPixel p{&t.depth, &offsets, pixel(rng), pixel(rng), rng(),
+                               format == DepthFormat::kF32Reversed, 0};
+          if (n < 64) p.mask &= (std::uint64_t{1} << n) - 1;
+          std::vector<float> depths(n + kPad);
+          kernel.depths(p, depths.data());
+          // Opaque samples: random, the sample's own depth (a tie) or NaN.
+          std::vector<float> opaque(n + kPad, 0.5f);
+          for (int s = 0; s < n; ++s) {
+            const std::uint64_t pick = rng() % 6;
+            opaque[s] = pick == 0   ? depths[s]
+                        : pick == 1 ? std::nanf("")
+                                    : static_cast<float>(0.5 + 0.6 * u(rng));
+          }
+          detail::FrontSamples simd, reference;
+          kernel.front(p, opaque.data(), simd);
+          detail::FrontSamplesReference(t, context, p, opaque.data(), reference);
+          ASSERT_EQ(simd.front, reference.front) << "target " << target << " n=" << n;
+          ASSERT_EQ(simd.undecided, reference.undecided) << "target " << target << " n=" << n;
+          if (reference.front == 0) continue;
+          // Equal as values (+0 and -0 may differ: the fast path takes the
+          // scalar loop for zero depths), bit for bit otherwise.
+          ASSERT_EQ(simd.nearest, reference.nearest) << "target " << target << " n=" << n;
+          ASSERT_EQ(simd.farthest, reference.farthest) << "target " << target << " n=" << n;
+          if (reference.nearest != 0.0f) {
+            ASSERT_EQ(std::bit_cast<std::uint32_t>(simd.nearest),
+                      std::bit_cast<std::uint32_t>(reference.nearest));
+          }
+        }
+      }
+    }
+  }
+}
+
+// Random transparent fragments over few surfaces (so that some merge), with
+// depths drawn from a few values (ties, +0 and -0 among them).
+Fragment RandomFragment(std::mt19937_64& rng) {
+  static const float kDepths[] = {0.0f, -0.0f, 0.25f, 0.5f, 0.5f, 0.75f, 1.0f, 0.3f, 0.6f};
+  Fragment f;
+  f.depth = kDepths[rng() % 9];
+  f.depth_far = std::max(f.depth, kDepths[rng() % 9]);
+  f.mesh_id = static_cast<std::uint32_t>(rng() % 3);
+  f.prim_id = static_cast<std::uint32_t>(rng() % 4);
+  f.coverage = rng() | 1;
+  f.alpha = 0.1f + 0.1f * static_cast<float>(rng() % 8);
+  f.b1 = static_cast<float>(rng() % 100) / 100.0f;
+  f.b2 = static_cast<float>(rng() % 100) / 100.0f;
+  return f;
+}
+
+TEST(ABufferFast, DeferredInsertionEqualsSortedInsertion) {
+  std::mt19937_64 rng(5);
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int budget : {1, 2, 3, 8, 32}) {
+      for (int trial = 0; trial < 400; ++trial) {
+        const int n = static_cast<int>(rng() % (2 * budget + 4));
+        std::vector<Fragment> sequence;
+        for (int i = 0; i < n; ++i) sequence.push_back(RandomFragment(rng));
+        const std::uint64_t full = ~std::uint64_t{0};
+        std::vector<Fragment> a(budget + 1), b(budget + 1), replay(budget + 1);
+        detail::PixelList sorted{a.data()}, deferred{b.data()};
+        deferred.arrival_order = true;
+        detail::ListCounts sorted_counts, deferred_counts;
+        for (const Fragment& f : sequence) {
+          detail::InsertFragment(format, budget, full, f, sorted, sorted_counts);
+          detail::AppendFragment(format, budget, full, f, deferred, deferred_counts, replay.data());
+        }
+        if (deferred.arrival_order) {
+          detail::SettleList(format, budget, full, deferred, replay.data());
+        }
+        ASSERT_EQ(deferred.count, sorted.count) << "budget " << budget << " trial " << trial;
+        ASSERT_EQ(deferred.approximated, sorted.approximated);
+        ASSERT_EQ(deferred_counts.insertions, sorted_counts.insertions);
+        ASSERT_EQ(deferred_counts.merged, sorted_counts.merged);
+        for (int i = 0; i < sorted.count; ++i) {
+          ASSERT_EQ(std::bit_cast<std::uint32_t>(a[i].depth),
+                    std::bit_cast<std::uint32_t>(b[i].depth));
+          ASSERT_EQ(std::bit_cast<std::uint32_t>(a[i].depth_far),
+                    std::bit_cast<std::uint32_t>(b[i].depth_far));
+          ASSERT_EQ(a[i].mesh_id, b[i].mesh_id);
+          ASSERT_EQ(a[i].prim_id, b[i].prim_id);
+          ASSERT_EQ(a[i].coverage, b[i].coverage);
+          ASSERT_EQ(a[i].alpha, b[i].alpha);
+          ASSERT_EQ(a[i].b1, b[i].b1);
+          ASSERT_EQ(a[i].b2, b[i].b2);
+        }
+      }
+    }
+  }
+}
+
+TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
+  const std::vector<std::string> isas = RunnableIsas();
+  ASSERT_FALSE(isas.empty());
+  int seed = 0;
+  for (const std::string& isa : isas) {
+    for (const int samples : {1, 4, 16, 64}) {
+      for (const DepthFormat depth :
+           {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24}) {
+        ++seed;
+        const scene::Scene s = RandomScene(1000 + seed, 300, 83, 70, 4);
+        for (const int budget : {2, 32}) {
+          // 40 px: a partial sub-tile in every tile.
+          for (const int tile : {seed % 2 == 0 ? 40 : 64}) {
+            RenderOptions o;
+            o.method = Method::kABuffer;
+            o.samples = samples;
+            o.isa = isa;
+            o.depth = depth;
+            o.abuffer_budget = budget;
+            o.tile_px = tile;
+            o.threads = 2;
+            const SamplePattern pattern = *SamplePattern::Standard(samples);
+            FragmentBuffer fast, simple;
+            VisibilityBuffer fast_opaque, simple_opaque;
+            Stats fast_stats, simple_stats;
+            detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
+                                           detail::ABufferTilePath::kFast, fast_stats);
+            detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
+                                           detail::ABufferTilePath::kSimple, simple_stats);
+            const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
+                                     std::to_string(budget) + " tile " + std::to_string(tile);
+            ExpectSameLists(fast, simple, what);
+            testing::ExpectSameVisibility(fast_opaque, simple_opaque);
+            for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled",
+                                    "abuffer.overflow_pixels", "triangles.clipped"}) {
+              ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
+            }
+            // The scenes exercise what they are meant to.
+            EXPECT_GT(fast_stats.counts.at("triangles.clipped"), 0) << what;
+            if (budget == 2) {
+              EXPECT_GT(fast_stats.counts.at("abuffer.merged"), 0) << what;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace tessera::raster
