@@ -5,7 +5,8 @@
 // filter, as the samples of an MSAA pixel), each shaded flat. Counters: frame
 // time split into raster_ms / resolve_ms, memory per pixel (A-buffer lists
 // average and worst, z-buffer sample arrays), the process's peak RSS over the
-// run, fragment insertions per second; label = SIMD target.
+// run, fragment insertions per second (and per core second of the tile
+// stage's CPU time); label = SIMD target.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -229,12 +230,14 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     state.counters["overflow_pixels"] = static_cast<double>(c.at("abuffer.overflow_pixels"));
     state.counters["insertions_per_s"] = benchmark::Counter(
         static_cast<double>(c.at("abuffer.insertions")) * n, benchmark::Counter::kIsRate);
-    // Per core: the insertions happen in the tile stage, on every thread.
-    const double tiles_s = frame.stats.timings_ms["raster.tiles"] / 1e3;
-    const double threads = static_cast<double>(frame.stats.counts["threads"]);
-    if (tiles_s > 0.0 && threads > 0.0) {
+    // Per core: the insertions happen in the tile stage, on every thread;
+    // its CPU time summed over them (raster.tiles_cpu), which other load on
+    // a shared machine does not inflate as it does wall time × threads.
+    const double tiles_cpu_s = frame.stats.timings_ms["raster.tiles_cpu"] / 1e3;
+    if (tiles_cpu_s > 0.0) {
       state.counters["insertions_per_core_s"] =
-          static_cast<double>(c.at("abuffer.insertions")) / (tiles_s * threads);
+          static_cast<double>(c.at("abuffer.insertions")) / tiles_cpu_s;
+      state.counters["tiles_cpu_ms"] = tiles_cpu_s * 1e3;
     }
   } else {
     state.counters["bytes_per_pixel_avg"] = z_bytes / pixels;

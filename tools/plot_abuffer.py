@@ -216,8 +216,9 @@ def main(argv):
               "N samples approximate the pixel's area.",
               "- memory per pixel: A-buffer lists (40 B per fragment + 5 B per pixel), "
               "z-buffers 20 B per sample; peak RSS is the process's over the case",
-              "- insertions / core·s: fragment insertions divided by the tile stage's time "
-              "and thread count",
+              "- insertions / core·s: fragment insertions divided by the tile stage's CPU "
+              "time summed over its threads (raster.tiles_cpu; runs before it divided the "
+              "wall time × threads, which other load on the machine inflates)",
               "- sample counts run (the others were left out of this run): " +
               "; ".join(f"{s} " + ", ".join(str(n) for n in sorted({k[2] for k in rows
                                                                   if k[0] == s}))
