@@ -2,6 +2,7 @@
 // stats and atomic file writes.
 #include "core/core.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -180,17 +181,25 @@ void AdviseHugePages(void* data, std::size_t bytes) {
 #endif
 }
 
-// v.assign(n, value), keeping v's storage when it is large enough (a
-// renderer reusing its frame allocates nothing), else freeing it before
-// allocating the new one so that the peak is not old plus new.
+// v.resize(n) without writing (SampleAllocator), keeping v's storage when it
+// is large enough (a renderer reusing its frame allocates nothing), else
+// freeing it before allocating the new one so that the peak is not old plus
+// new.
 template <typename T>
-void Refill(std::vector<T>& v, std::size_t n, T value) {
+void ResizeArray(SampleArray<T>& v, std::size_t n) {
   if (v.capacity() < n) {
-    std::vector<T>().swap(v);
+    SampleArray<T>().swap(v);
     v.reserve(n);
     AdviseHugePages(v.data(), n * sizeof(T));
   }
-  v.assign(n, value);
+  v.resize(n);
+}
+
+// v.assign(n, value) with ResizeArray's storage rules.
+template <typename T>
+void Refill(SampleArray<T>& v, std::size_t n, T value) {
+  ResizeArray(v, n);
+  std::fill(v.begin(), v.end(), value);
 }
 
 }  // namespace
@@ -206,6 +215,19 @@ void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat f
   Refill(prim_id, n, kNoHit);
   Refill(b1, n, 0.0f);
   Refill(b2, n, 0.0f);
+}
+
+void VisibilityBuffer::Resize(int w, int h, const SamplePattern& p, DepthFormat format) {
+  width = w;
+  height = h;
+  pattern = p;
+  depth_format = format;
+  const std::size_t n = static_cast<std::size_t>(w) * h * p.offsets.size();
+  ResizeArray(depth, n);
+  ResizeArray(mesh_id, n);
+  ResizeArray(prim_id, n);
+  ResizeArray(b1, n);
+  ResizeArray(b2, n);
 }
 
 // --- options ---------------------------------------------------------------

@@ -9,10 +9,12 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -82,6 +84,34 @@ struct SamplePattern {
 /// Mesh/primitive id of a sample no surface covers.
 inline constexpr std::uint32_t kNoHit = 0xFFFFFFFFu;
 
+/// std::allocator, except that resize() leaves new elements uninitialized
+/// (default-initialization), so that growing a per-sample array neither
+/// writes it nor touches its pages: an engine that writes every sample itself
+/// (the tiled engine clears each tile while the tile is in cache) then pays
+/// the first touch once, in parallel, instead of a serial memset before it.
+template <typename T>
+struct SampleAllocator {
+  using value_type = T;
+  SampleAllocator() = default;
+  template <typename U>
+  SampleAllocator(const SampleAllocator<U>&) noexcept {}  // NOLINT: rebinding is implicit
+  T* allocate(std::size_t n) { return std::allocator<T>().allocate(n); }
+  void deallocate(T* p, std::size_t n) noexcept { std::allocator<T>().deallocate(p, n); }
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  friend bool operator==(const SampleAllocator&, const SampleAllocator&) { return true; }
+};
+
+/// One per-sample array of a VisibilityBuffer.
+template <typename T>
+using SampleArray = std::vector<T, SampleAllocator<T>>;
+
 /// Per-sample visibility: what surface is seen at each sample, as SoA arrays
 /// indexed by Index(x, y, s). mesh_id is the index of the scene's mesh entry
 /// (instance), prim_id the triangle within that mesh's index buffer, b1/b2
@@ -91,15 +121,20 @@ struct VisibilityBuffer {
   int height = 0;
   SamplePattern pattern;
   DepthFormat depth_format = DepthFormat::kF32Reversed;
-  std::vector<float> depth;
-  std::vector<std::uint32_t> mesh_id;
-  std::vector<std::uint32_t> prim_id;
-  std::vector<float> b1;
-  std::vector<float> b2;
+  SampleArray<float> depth;
+  SampleArray<std::uint32_t> mesh_id;
+  SampleArray<std::uint32_t> prim_id;
+  SampleArray<float> b1;
+  SampleArray<float> b2;
 
   /// Sizes every array for width × height × pattern samples and clears them
   /// (depth to ClearDepth(format), ids to kNoHit, barycentrics to 0).
   void Reset(int width, int height, const SamplePattern& pattern, DepthFormat format);
+  /// Sizes every array as Reset does but leaves the samples' values
+  /// unspecified (neither written nor, where the arrays grow, touched): for
+  /// an engine that writes every sample itself. Keeps the arrays' storage
+  /// when it is large enough, as Reset does.
+  void Resize(int width, int height, const SamplePattern& pattern, DepthFormat format);
   std::size_t num_samples() const { return depth.size(); }
   std::size_t Index(int x, int y, int s) const {
     return (static_cast<std::size_t>(y) * width + x) * pattern.offsets.size() + s;
