@@ -6,7 +6,9 @@
 // top-left rule → depth test (ties keep the earlier triangle).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/core.h"
@@ -49,6 +51,37 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// this frame.
 void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
                     const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats);
+
+/// The tiled engine's frame memory (set-up records, bins, per-tile counters,
+/// hierarchical depth, lane tables), kept between frames so that a renderer
+/// drawing frame after frame allocates and faults in none of it again. Holds
+/// no result: any scene, size, pattern or option may follow any other, and a
+/// frame that failed leaves it as usable as a fresh one. Not thread-safe: one
+/// frame at a time per workspace.
+class TiledWorkspace {
+ public:
+  TiledWorkspace();
+  ~TiledWorkspace();
+  TiledWorkspace(TiledWorkspace&&) noexcept;
+  TiledWorkspace& operator=(TiledWorkspace&&) noexcept;
+  /// Bytes the workspace holds (capacity, not use).
+  std::size_t bytes() const;
+
+  struct State;  ///< defined by the engine (tiled.cpp)
+
+ private:
+  friend void RasterizeTiled(const scene::Scene&, const RenderOptions&, const SamplePattern&,
+                             VisibilityBuffer&, Stats&, TiledWorkspace&);
+  std::unique_ptr<State> state_;
+};
+
+/// RasterizeTiled with its frame memory taken from (and left in) `workspace`.
+/// `out` keeps its storage when it is large enough; the engine clears each
+/// tile itself while the tile is in cache (VisibilityBuffer::Resize), so
+/// rendering into the previous frame's buffer writes every sample once.
+void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
+                    const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats,
+                    TiledWorkspace& workspace);
 
 /// Where RasterizeABuffer writes: the fragment lists (required) and,
 /// optionally, the per-sample visibility of the opaque surfaces alone (the

@@ -4,7 +4,10 @@
 // and binning per chunk, then one task per tile replaying the chunks' bins in
 // chunk order. Submission order, hence every depth tie, never depends on the
 // thread count, the tile size or the scheduling, so the output equals the
-// reference's bit for bit.
+// reference's bit for bit. Each tile clears its own samples on its first
+// visit, while they are in cache, and a last pass clears the tiles no
+// triangle touched, so the frame's buffer is written once; the frame's other
+// memory lives in a TiledWorkspace that a renderer keeps between frames.
 #include <algorithm>
 #include <exception>
 #include <memory>
@@ -33,25 +36,71 @@ using namespace detail;  // NOLINT: this file composes the detail stages
 // Triangles per chunk: enough to amortize a task and a bin array (one
 // uint32 per tile), few enough that a frame has many chunks to balance.
 constexpr std::size_t kChunkTriangles = 4096;
-// Chunks set up before the tiles consume them: 4 x 4096 RasterTriangles
-// (~300 bytes each, ~5 MB) stay mostly in cache between setup and the tile
-// stage; measured on sphere_1m, 32 chunks per pass (~40 MB) made the frame
-// 1.6x slower.
-constexpr std::size_t kPassChunks = 4;
+// Set-up records per pass: the chunks of a pass are set up and binned, then
+// every tile replays them with its samples in cache, so a pass must be small
+// enough for its records to stay cached between setup and the tile stage
+// (32 chunks, ~40 MB, made sphere_1m 1.6x slower) and large enough that the
+// per-pass cost of visiting a tile (its bins' bounds in every chunk, its
+// samples' cache lines) is amortized over many triangles. Measured as CPU
+// time per frame (renderer and frame reused, 4 frames per process, load
+// 10-13 on 2 cores, so +-15% per run), bound 4 / 8 / 16 / 32 chunks of
+// 4096 280-byte records (4.6 / 9 / 18 / 37 MB), mean of 8 runs at 1 and
+// 2 threads: soup_1m 1006 / 943 / 902 / 854 ms, sphere_1m 170 / 179 / 176 /
+// 171 ms, terrain_2m flat within noise. A bound in bytes rather than chunks
+// keeps a pass's footprint when records shrink, and packs the short chunks
+// that cluster culling leaves.
+constexpr std::size_t kPassRecordBytes = std::size_t{16} << 20;
 
 struct Chunk {
   std::uint32_t instance = 0;
   std::size_t begin = 0, end = 0;
 };
 
-// Per-chunk storage, reused by every pass (the frame's arena).
+// Per-chunk storage, reused by every pass and, through the workspace, by
+// every frame (the renderer's arena).
 struct ChunkState {
   SetupBatch batch;
   ChunkBins bins;
   std::exception_ptr error;
 };
 
+}  // namespace
+
+// The frame memory a renderer keeps: every vector is cleared or assigned per
+// frame, keeping its capacity.
+struct TiledWorkspace::State {
+  std::vector<Chunk> chunks;
+  std::vector<ChunkState> states;   // per chunk of the largest pass so far
+  std::vector<ChunkView> views;     // the current pass's chunks, as tiles read them
+  std::vector<TileCounts> tile_counts;
+  std::vector<std::uint8_t> cleared;  // per tile: its samples were cleared this frame
+  std::vector<float> hiz_farthest;    // per 8x8 block, with kCullOcclusion
+  std::vector<std::uint8_t> hiz_dirty;
+};
+
+TiledWorkspace::TiledWorkspace() : state_(std::make_unique<State>()) {}
+TiledWorkspace::~TiledWorkspace() = default;
+TiledWorkspace::TiledWorkspace(TiledWorkspace&&) noexcept = default;
+TiledWorkspace& TiledWorkspace::operator=(TiledWorkspace&&) noexcept = default;
+
+std::size_t TiledWorkspace::bytes() const {
+  const State& m = *state_;
+  std::size_t n = m.chunks.capacity() * sizeof(Chunk) + m.states.capacity() * sizeof(ChunkState) +
+                  m.views.capacity() * sizeof(ChunkView) +
+                  m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
+                  m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
+  for (const ChunkState& c : m.states) {
+    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
+         (c.bins.begin.capacity() + c.bins.refs.capacity()) * sizeof(std::uint32_t) +
+         c.bins.rects.capacity() * sizeof(TileSpan);
+  }
+  return n;
+}
+
+namespace {
+
 struct Frame {
+  TiledWorkspace::State* memory = nullptr;
   const scene::Scene* scene = nullptr;
   const RenderOptions* options = nullptr;
   SetupContext context;
@@ -61,9 +110,6 @@ struct Frame {
   std::vector<std::string> where;             // per instance, for messages
   std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
   std::vector<glm::dmat4> mvp;                // per instance
-  std::vector<Chunk> chunks;
-  std::vector<float> hiz_farthest;            // per 8x8 block, with kCullOcclusion
-  std::vector<std::uint8_t> hiz_dirty;
   std::exception_ptr instance_error;          // first invalid instance, deferred
 };
 
@@ -96,7 +142,7 @@ void PlanChunks(Frame& f, Stats& stats) {
     AddClusterCounts(clusters, stats);
     for (const TriangleRange& range : clusters.kept) {
       for (std::size_t b = range.begin; b < range.end; b += kChunkTriangles) {
-        f.chunks.push_back(
+        f.memory->chunks.push_back(
             {static_cast<std::uint32_t>(i), b, std::min(range.end, b + kChunkTriangles)});
       }
     }
@@ -116,7 +162,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
   {
     ScopedTimer timer(stats, "raster.setup");
     tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
-      const Chunk& c = f.chunks[first + k];
+      const Chunk& c = f.memory->chunks[first + k];
       ChunkState& state = states[k];
       state.batch.triangles.clear();
       try {
@@ -137,38 +183,84 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
   });
 }
 
+// A tile's pixel rectangle (inclusive, clipped by the viewport).
+PixelRect TileRect(const TileGrid& g, int tile) {
+  PixelRect r;
+  r.x0 = (tile % g.tiles_x) * g.tile_px;
+  r.y0 = (tile / g.tiles_x) * g.tile_px;
+  r.x1 = std::min(r.x0 + g.tile_px, g.width) - 1;
+  r.y1 = std::min(r.y0 + g.tile_px, g.height) - 1;
+  return r;
+}
+
+// Sets the samples of pixels `r` to what VisibilityBuffer::Reset leaves
+// (the clear depth, no hit, zero barycentrics). A tile's row of samples is
+// contiguous, so each array is filled row by row.
+void ClearRect(const PixelRect& r, VisibilityBuffer& out) {
+  const float depth = ClearDepth(out.depth_format);
+  const std::size_t samples = out.pattern.offsets.size();
+  const std::size_t n = static_cast<std::size_t>(r.x1 - r.x0 + 1) * samples;
+  for (int y = r.y0; y <= r.y1; ++y) {
+    const std::size_t i = out.Index(r.x0, y, 0);
+    std::fill_n(out.depth.data() + i, n, depth);
+    std::fill_n(out.mesh_id.data() + i, n, kNoHit);
+    std::fill_n(out.prim_id.data() + i, n, kNoHit);
+    std::fill_n(out.b1.data() + i, n, 0.0f);
+    std::fill_n(out.b2.data() + i, n, 0.0f);
+  }
+}
+
+// Clears every tile no pass visited: after this, every sample of `out` holds
+// what the reference leaves there.
+void ClearUnvisitedTiles(const Frame& f, VisibilityBuffer& out) {
+  const std::vector<std::uint8_t>& cleared = f.memory->cleared;
+  tbb::parallel_for(0, f.grid.num_tiles(), [&](int tile) {
+    if (!cleared[tile]) ClearRect(TileRect(f.grid, tile), out);
+  });
+}
+
 // Replays every chunk's bin of each tile, in chunk order, one task per tile.
 // The tile reads the chunks' bins in place (no per-tile list); the kernel's
-// lane tables are built once per frame, by the first pass.
+// lane tables are built once per frame, by the first pass; a tile's first
+// visit clears its samples.
 void TilePass(Frame& f, std::size_t first, std::size_t count,
-              const std::vector<ChunkState>& states, VisibilityBuffer& out,
-              std::vector<TileCounts>& tile_counts, Stats& stats) {
+              const std::vector<ChunkState>& states, VisibilityBuffer& out, Stats& stats) {
   ScopedTimer timer(stats, "raster.tiles");
   if (!f.kernel.tables) {
     f.kernel.tables = std::make_shared<const TileTables>(MakeTileTables(f.sample_context));
   }
-  std::vector<ChunkView> chunks(count);  // the same views for every tile of the pass
+  std::vector<ChunkView>& chunks = f.memory->views;  // the same views for every tile of the pass
+  chunks.resize(count);
   for (std::size_t k = 0; k < count; ++k) {
     chunks[k] = ChunkView{states[k].batch.triangles.data(), &states[k].bins,
-                          f.chunks[first + k].instance};
+                          f.memory->chunks[first + k].instance};
   }
+  std::vector<TileCounts>& tile_counts = f.memory->tile_counts;
+  std::vector<std::uint8_t>& cleared = f.memory->cleared;
   const TileGrid& g = f.grid;
   tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
     bool empty = true;
     for (const ChunkView& c : chunks) empty &= c.bins->begin[tile] == c.bins->begin[tile + 1];
     if (empty) return;
+    const PixelRect rect = TileRect(g, tile);
+    if (!cleared[tile]) {
+      // The first visit clears the tile's samples, which the kernel then
+      // reads from cache (tile-resident depth) instead of from memory.
+      ClearRect(rect, out);
+      cleared[tile] = 1;
+    }
     TileInput input;
     input.context = &f.sample_context;
     input.tables = f.kernel.tables.get();
     input.visibility = &out;
     input.tile = tile;
-    input.x0 = (tile % g.tiles_x) * g.tile_px;
-    input.y0 = (tile / g.tiles_x) * g.tile_px;
-    input.x1 = std::min(input.x0 + g.tile_px, g.width) - 1;
-    input.y1 = std::min(input.y0 + g.tile_px, g.height) - 1;
-    if (!f.hiz_farthest.empty()) {
+    input.x0 = rect.x0;
+    input.y0 = rect.y0;
+    input.x1 = rect.x1;
+    input.y1 = rect.y1;
+    if (!f.memory->hiz_farthest.empty()) {
       // Each tile touches only its own blocks, so tasks never share one.
-      input.hiz = HiZ{f.hiz_farthest.data(), f.hiz_dirty.data(),
+      input.hiz = HiZ{f.memory->hiz_farthest.data(), f.memory->hiz_dirty.data(),
                       (g.width + kBlockPx - 1) / kBlockPx};
     }
     input.chunks = chunks.data();
@@ -177,25 +269,79 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
   });
 }
 
-void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
-  PlanChunks(f, stats);
-  ComposeMatrices(f);
-  std::vector<ChunkState> states(std::min(kPassChunks, f.chunks.size()));
-  for (ChunkState& state : states) {
-    // One piece per triangle unless clipping fans it: no regrowth (and no
-    // copying of the pieces) in the common case.
-    state.batch.triangles.reserve(kChunkTriangles);
+// The end of the pass that starts at chunk `first`: the chunks whose set-up
+// records (one per triangle unless clipping fans it) fit kPassRecordBytes,
+// at least one.
+std::size_t PassEnd(const std::vector<Chunk>& chunks, std::size_t first) {
+  const auto record_bytes = [&](std::size_t k) {
+    return (chunks[k].end - chunks[k].begin) * sizeof(RasterTriangle);
+  };
+  std::size_t bytes = record_bytes(first);
+  std::size_t last = first + 1;
+  while (last < chunks.size() && bytes + record_bytes(last) <= kPassRecordBytes) {
+    bytes += record_bytes(last++);
   }
-  std::vector<TileCounts> tile_counts(f.grid.num_tiles());
-  SetupCounts counts;
-  for (std::size_t first = 0; first < f.chunks.size(); first += kPassChunks) {
-    const std::size_t count = std::min(kPassChunks, f.chunks.size() - first);
+  return last;
+}
+
+// Per-frame state of the workspace: no chunk, no tile visited, counters and
+// hierarchical depth at their start values, no error left by a failed frame.
+void StartFrame(Frame& f) {
+  TiledWorkspace::State& m = *f.memory;
+  m.chunks.clear();
+  for (ChunkState& state : m.states) {
+    state.batch.counts = SetupCounts{};
+    state.error = nullptr;
+  }
+  m.tile_counts.assign(f.grid.num_tiles(), TileCounts{});
+  m.cleared.assign(f.grid.num_tiles(), 0);
+  m.hiz_farthest.clear();
+  m.hiz_dirty.clear();
+  if ((f.options->cull & kCullOcclusion) && f.options->depth_test) {
+    // Hierarchical depth starts at the clear depth, which is exact.
+    const std::size_t blocks = static_cast<std::size_t>((f.grid.width + kBlockPx - 1) / kBlockPx) *
+                               ((f.grid.height + kBlockPx - 1) / kBlockPx);
+    m.hiz_farthest.assign(blocks, ClearDepth(f.options->depth));
+    m.hiz_dirty.assign(blocks, 0);
+  }
+}
+
+void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stats) {
+  const std::vector<Chunk>& chunks = f.memory->chunks;
+  std::vector<ChunkState>& states = f.memory->states;
+  for (std::size_t first = 0; first < chunks.size();) {
+    const std::size_t count = PassEnd(chunks, first) - first;
+    while (states.size() < count) {
+      // One piece per triangle unless clipping fans it: no regrowth (and no
+      // copying of the pieces) in the common case.
+      states.emplace_back().batch.triangles.reserve(kChunkTriangles);
+    }
     SetupPass(f, first, count, states, stats);
     for (std::size_t k = 0; k < count; ++k) {
       AccumulateCounts(counts, states[k].batch.counts);
       states[k].batch.counts = SetupCounts{};
     }
-    TilePass(f, first, count, states, out, tile_counts, stats);
+    TilePass(f, first, count, states, out, stats);
+    first += count;
+  }
+}
+
+void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
+  StartFrame(f);
+  PlanChunks(f, stats);
+  ComposeMatrices(f);
+  SetupCounts counts;
+  try {
+    RunPasses(f, out, counts, stats);
+  } catch (...) {
+    // The buffer was never cleared as a whole: leave no stale samples
+    // behind, as a reference frame that failed leaves none.
+    ClearUnvisitedTiles(f, out);
+    throw;
+  }
+  {
+    ScopedTimer timer(stats, "raster.tiles");
+    ClearUnvisitedTiles(f, out);
   }
   if (f.instance_error) std::rethrow_exception(f.instance_error);
   std::int64_t input = 0;
@@ -204,7 +350,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   }
   AddTriangleCounts(counts, input, stats);
   TileCounts total;  // summed in tile order
-  for (const TileCounts& c : tile_counts) {
+  for (const TileCounts& c : f.memory->tile_counts) {
     total.written += c.written;
     total.blocks_rejected += c.blocks_rejected;
     total.blocks_full += c.blocks_full;
@@ -226,7 +372,15 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
 
 void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
                     const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats) {
+  TiledWorkspace workspace;
+  RasterizeTiled(scene, options, pattern, out, stats, workspace);
+}
+
+void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
+                    const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats,
+                    TiledWorkspace& workspace) {
   Frame f;
+  f.memory = workspace.state_.get();
   f.scene = &scene;
   f.options = &options;
   f.context = MakeSetupContext(scene, options, pattern);
@@ -238,15 +392,9 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   f.kernel = ChooseTileKernel(options.isa, SceneWhere(scene));
   f.context.target = f.kernel.target;
   AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
-    out.Reset(scene.width, scene.height, pattern, options.depth);
+    // Sized, not cleared: the tiles clear their own samples (RunFrame).
+    out.Resize(scene.width, scene.height, pattern, options.depth);
   });
-  if ((options.cull & kCullOcclusion) && options.depth_test) {
-    // Hierarchical depth starts at the clear depth, which is exact.
-    const std::size_t blocks = static_cast<std::size_t>((scene.width + kBlockPx - 1) / kBlockPx) *
-                               ((scene.height + kBlockPx - 1) / kBlockPx);
-    f.hiz_farthest.assign(blocks, ClearDepth(options.depth));
-    f.hiz_dirty.assign(blocks, 0);
-  }
   for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
     // Reported even for an empty scene; raster.vertex stays 0: setup
     // transforms each chunk's vertices (its time is in raster.setup).
