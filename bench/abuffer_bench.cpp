@@ -200,7 +200,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     Stats timing;
     {
       ScopedTimer t(timing, "raster");
-      frame = renderer.Render(s);
+      renderer.Render(s, frame);  // reuses the previous frame's buffers
     }
     Image image;
     {

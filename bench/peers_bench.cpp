@@ -106,7 +106,7 @@ void RunTessera(benchmark::State& state, Engine engine) {
   api::Frame frame;
   bench::StatsMean mean;
   for (auto _ : state) {
-    frame = renderer.Render(s);
+    renderer.Render(s, frame);  // reuses the previous frame's buffers
     benchmark::DoNotOptimize(frame.visibility.depth.data());
     if (flat) {
       ScopedTimer timer(frame.stats, "shade");

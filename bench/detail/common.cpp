@@ -176,7 +176,7 @@ std::optional<api::Frame> RunFrames(benchmark::State& state, const api::Renderer
   api::Frame frame;
   for (auto _ : state) {
     try {
-      frame = renderer.Render(scene);
+      renderer.Render(scene, frame);  // the previous frame's buffers, as an application would
       if (after) after(frame);
     } catch (const Error& e) {
       state.SkipWithError(e.what());

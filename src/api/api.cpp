@@ -2,6 +2,8 @@
 // and records what every stage measured.
 #include "api/api.h"
 
+#include <mutex>
+
 #include "api/detail/hidden_line.h"
 #include "io/io.h"
 #include "raster/raster.h"
@@ -18,17 +20,58 @@ SamplePattern PatternOf(const RenderOptions& options) {
   return *pattern;
 }
 
-Renderer::Renderer(const RenderOptions& options) : options_(options) {}
+// What a renderer keeps between frames; the mutex hands it to one Render
+// call at a time.
+struct Renderer::FrameMemory {
+  std::mutex mutex;
+  raster::TiledWorkspace tiled;
+};
+
+Renderer::Renderer(const RenderOptions& options)
+    : options_(options), memory_(std::make_unique<FrameMemory>()) {}
+Renderer::~Renderer() = default;
+Renderer::Renderer(const Renderer& other)
+    : options_(other.options_), memory_(std::make_unique<FrameMemory>()) {}
+Renderer& Renderer::operator=(const Renderer& other) {
+  options_ = other.options_;
+  return *this;
+}
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 Frame Renderer::Render(const scene::Scene& scene) const {
   Frame frame;
+  Render(scene, frame);
+  return frame;
+}
+
+namespace {
+
+// The tiled frame with the renderer's workspace when no other call holds it,
+// else with one of its own (the output does not depend on which).
+void RenderTiled(const scene::Scene& scene, const RenderOptions& options,
+                 const SamplePattern& pattern, Frame& frame, std::mutex& mutex,
+                 raster::TiledWorkspace& kept) {
+  std::unique_lock<std::mutex> lock(mutex, std::try_to_lock);
+  if (lock.owns_lock()) {
+    raster::RasterizeTiled(scene, options, pattern, frame.visibility, frame.stats, kept);
+  } else {
+    raster::RasterizeTiled(scene, options, pattern, frame.visibility, frame.stats);
+  }
+}
+
+}  // namespace
+
+void Renderer::Render(const scene::Scene& scene, Frame& frame) const {
+  frame.stats = Stats{};
+  frame.fragments.reset();
   const SamplePattern pattern = PatternOf(options_);
   {
     ScopedTimer frame_timer(frame.stats, "frame");
     switch (options_.method) {
       case Method::kZBuffer:
         if (options_.engine == Engine::kTiled) {
-          raster::RasterizeTiled(scene, options_, pattern, frame.visibility, frame.stats);
+          RenderTiled(scene, options_, pattern, frame, memory_->mutex, memory_->tiled);
         } else {
           raster::RasterizeReference(scene, options_, pattern, frame.visibility, frame.stats);
           frame.stats.counts["threads"] = 1;  // the reference engine is single-threaded
@@ -41,6 +84,10 @@ Frame Renderer::Render(const scene::Scene& scene) const {
         frame.visibility.height = scene.height;
         frame.visibility.pattern = pattern;
         frame.visibility.depth_format = options_.depth;
+        for (auto* ids : {&frame.visibility.mesh_id, &frame.visibility.prim_id}) ids->clear();
+        for (auto* values : {&frame.visibility.depth, &frame.visibility.b1, &frame.visibility.b2}) {
+          values->clear();  // a reused frame's samples: this frame has none
+        }
         break;
       }
       case Method::kPainter:
@@ -54,7 +101,6 @@ Frame Renderer::Render(const scene::Scene& scene) const {
   frame.stats.info["method"] = std::string(ToString(options_.method));
   frame.stats.info["depth"] = std::string(ToString(options_.depth));
   frame.stats.info["cull"] = CullToString(options_.cull);
-  return frame;
 }
 
 Frame Truth(const scene::Scene& scene, const RenderOptions& options, bool cull_backfaces) {

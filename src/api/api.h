@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -32,17 +33,35 @@ struct Frame {
 
 /// Renders scenes with fixed options: options.method chooses the visibility
 /// method (z-buffer engines in raster/, object-space methods in visibility/),
-/// options.samples the sample pattern.
+/// options.samples the sample pattern. The renderer keeps the tiled engine's
+/// frame memory between frames; Render may be called from several threads
+/// at once: one call at a time uses the kept memory, a concurrent call uses
+/// memory of its own for that frame. Either way the frame is the same.
 class Renderer {
  public:
   explicit Renderer(const RenderOptions& options);
+  ~Renderer();
+  /// Copies the options; the copy keeps frame memory of its own.
+  Renderer(const Renderer& other);
+  Renderer& operator=(const Renderer& other);
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+
   /// Rasterizes `scene`; stats carry timings_ms.frame (every stage, no
   /// loading), triangle counts by fate and the options used.
   Frame Render(const scene::Scene& scene) const;
+  /// The same frame, rendered into `frame` (its previous contents are
+  /// replaced, the storage of its visibility buffer is kept when large
+  /// enough): a loop rendering frame after frame into one Frame allocates
+  /// and faults in no per-sample memory after the first. If Render throws,
+  /// `frame` holds no surface of the failed scene that a caller may rely on.
+  void Render(const scene::Scene& scene, Frame& frame) const;
   const RenderOptions& options() const { return options_; }
 
  private:
+  struct FrameMemory;
   RenderOptions options_;
+  std::unique_ptr<FrameMemory> memory_;
 };
 
 /// Ground truth by ray casting every sample of the scene with Embree.

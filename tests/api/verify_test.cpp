@@ -3,6 +3,8 @@
 // sub-pixel precision, no sample is unexplained; results do not depend on the
 // thread count; two renderers in one process do not interfere.
 #include <random>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -133,6 +135,60 @@ TEST(Api, TwoRenderersInOneProcessAreIndependent) {
   const api::Frame fa2 = a.Render(s);
   ExpectSameVisibility(fa1.visibility, fa2.visibility);
   EXPECT_NE(fa1.visibility.depth, fb.visibility.depth);
+}
+
+TEST(Api, RenderingIntoAReusedFrameEqualsAFreshFrame) {
+  // One renderer, one Frame, scenes of different sizes in a row (bigger,
+  // smaller, bigger): the kept frame memory and the reused buffers give the
+  // frame a fresh renderer gives.
+  const std::vector<scene::Scene> scenes = {
+      LoadCanonical("demo", 240, 135), LoadCanonical("cube", 96, 64),
+      LoadCanonical("sphere_100k", 200, 150), LoadCanonical("demo", 64, 36)};
+  RenderOptions o;
+  o.threads = 2;
+  o.samples = 4;
+  const api::Renderer renderer(o);
+  api::Frame frame;
+  for (const scene::Scene& s : scenes) {
+    renderer.Render(s, frame);
+    const api::Frame fresh = api::Renderer(o).Render(s);
+    ExpectSameVisibility(frame.visibility, fresh.visibility);
+    EXPECT_EQ(frame.visibility.width, s.width);
+    EXPECT_EQ(frame.stats.counts.at("samples.written"), fresh.stats.counts.at("samples.written"));
+    EXPECT_EQ(frame.stats.info.at("engine"), "tiled");
+  }
+  // The same Frame into an A-buffer renderer: no stale samples, lists set.
+  RenderOptions a = o;
+  a.method = Method::kABuffer;
+  api::Renderer(a).Render(scenes[1], frame);
+  EXPECT_TRUE(frame.fragments.has_value());
+  EXPECT_EQ(frame.visibility.num_samples(), 0u);
+  EXPECT_EQ(frame.visibility.width, scenes[1].width);
+  renderer.Render(scenes[0], frame);
+  EXPECT_FALSE(frame.fragments.has_value());
+  ExpectSameVisibility(frame.visibility, api::Renderer(o).Render(scenes[0]).visibility);
+}
+
+TEST(Api, OneRendererCalledFromTwoThreadsAtOnce) {
+  // Concurrent calls share the renderer: one uses the kept frame memory, the
+  // other its own; both frames are the single-threaded frame.
+  const scene::Scene s = LoadCanonical("sphere_100k", 160, 120);
+  const scene::Scene t = LoadCanonical("demo", 200, 100);
+  RenderOptions o;
+  o.threads = 1;
+  const api::Renderer renderer(o);
+  const api::Frame expected_s = api::Renderer(o).Render(s);
+  const api::Frame expected_t = api::Renderer(o).Render(t);
+  for (int round = 0; round < 3; ++round) {
+    api::Frame fs, ft;
+    std::thread other([&] { renderer.Render(s, fs); });
+    renderer.Render(t, ft);
+    other.join();
+    ExpectSameVisibility(fs.visibility, expected_s.visibility);
+    ExpectSameVisibility(ft.visibility, expected_t.visibility);
+  }
+  const api::Renderer copy = renderer;  // options copied, frame memory its own
+  ExpectSameVisibility(copy.Render(t).visibility, expected_t.visibility);
 }
 
 }  // namespace
