@@ -183,12 +183,13 @@ std::size_t FragmentBound(const ABufferFrame& f, const ABufferContext& context) 
                             static_cast<std::size_t>(context.budget);
     std::size_t n = 0;
     for (const Chunk& c : f.chunks) {
-      for (std::uint32_t r = c.bins.begin[tile]; r < c.bins.begin[tile + 1] && n < cap; ++r) {
-        const RasterTriangle& t = c.batch.triangles[c.bins.refs[r]];
+      TileBinReader(c.bins, tile).ForEach([&](std::uint32_t i) {
+        const RasterTriangle& t = c.batch.triangles[i];
         const int w = std::min(t.px_max, x1) - std::max(t.px_min, x0) + 1;
         const int h = std::min(t.py_max, y1) - std::max(t.py_min, y0) + 1;
         if (w > 0 && h > 0) n += static_cast<std::size_t>(w) * h;
-      }
+      });
+      if (n >= cap) break;
     }
     bound[static_cast<std::size_t>(tile)] = std::min(n, cap);
   });
@@ -229,9 +230,9 @@ void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, Fra
         std::vector<ABufferTriangle>& list = lists.local();
         list.clear();
         for (const Chunk& c : f.chunks) {
-          for (std::uint32_t r = c.bins.begin[tile]; r < c.bins.begin[tile + 1]; ++r) {
-            list.push_back({&c.batch.triangles[c.bins.refs[r]], c.instance, f.alpha[c.instance]});
-          }
+          TileBinReader(c.bins, tile).ForEach([&](std::uint32_t i) {
+            list.push_back({&c.batch.triangles[i], c.instance, f.alpha[c.instance]});
+          });
         }
         ABufferTileResult& result = results[static_cast<std::size_t>(tile)];
         result.x0 = (tile % g.tiles_x) * g.tile_px;

@@ -1,6 +1,7 @@
-// Binning (detail/bin.h): a counting sort of triangle references by tile.
-// Each chunk bins only its own triangles, so chunks bin in parallel and a
-// tile replays chunk after chunk in submission order.
+// Binning (detail/bin.h): a counting sort of triangle references by tile
+// (small triangles) and by tile row (large ones). Each chunk bins only its
+// own triangles, so chunks bin in parallel and a tile replays chunk after
+// chunk in submission order.
 #include <algorithm>
 
 #include "raster/detail/bin.h"
@@ -25,35 +26,70 @@ TileSpan TilesOf(const TileGrid& grid, const RasterTriangle& t) {
                   t.py_max / grid.tile_px};
 }
 
+bool IsLarge(const TileSpan& r) {
+  // int64: the product of two tile counts may exceed int32.
+  return static_cast<std::int64_t>(r.tx1 - r.tx0 + 1) * (r.ty1 - r.ty0 + 1) > kLargeTiles;
+}
+
+// Turns counts at [1, n] into CSR begins: begin[k] = sum of counts below k.
+void PrefixSum(std::vector<std::uint32_t>& begin) {
+  for (std::size_t k = 1; k < begin.size(); ++k) begin[k] += begin[k - 1];
+}
+
+// After the fill pass advanced each begin[k] to the end of range k, shifts
+// the ends back into begins; keeps one array instead of two.
+void RestoreBegins(std::vector<std::uint32_t>& begin) {
+  for (std::size_t k = begin.size() - 1; k > 0; --k) begin[k] = begin[k - 1];
+  begin[0] = 0;
+}
+
 }  // namespace
 
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins) {
   const int num_tiles = grid.num_tiles();
+  bins.tiles_x = grid.tiles_x;
   bins.begin.assign(static_cast<std::size_t>(num_tiles) + 1, 0);
+  bins.row_begin.assign(static_cast<std::size_t>(grid.tiles_y) + 1, 0);
   bins.rects.resize(triangles.size());
+  bins.num_large = 0;
   std::uint32_t* count = bins.begin.data() + 1;
+  std::uint32_t* row_count = bins.row_begin.data() + 1;
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     const TileSpan r = TilesOf(grid, triangles[i]);
     bins.rects[i] = r;
+    if (IsLarge(r)) {
+      ++bins.num_large;
+      for (int ty = r.ty0; ty <= r.ty1; ++ty) ++row_count[ty];
+      continue;
+    }
     for (int ty = r.ty0; ty <= r.ty1; ++ty) {
       for (int tx = r.tx0; tx <= r.tx1; ++tx) ++count[ty * grid.tiles_x + tx];
     }
   }
-  for (int tile = 0; tile < num_tiles; ++tile) bins.begin[tile + 1] += bins.begin[tile];
+  PrefixSum(bins.begin);
+  PrefixSum(bins.row_begin);
   bins.refs.resize(bins.begin[num_tiles]);
-  // Fill with a running cursor per tile; begin[t] is restored afterwards by
-  // shifting, which keeps one array instead of two.
+  bins.large.resize(bins.row_begin[grid.tiles_y]);
+  // Fill with a running cursor per tile and per row, in index order, so
+  // every list increases.
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     const TileSpan r = bins.rects[i];
+    const auto index = static_cast<std::uint32_t>(i);
+    if (IsLarge(r)) {
+      for (int ty = r.ty0; ty <= r.ty1; ++ty) {
+        bins.large[bins.row_begin[ty]++] = LargeRef{index, r.tx0, r.tx1};
+      }
+      continue;
+    }
     for (int ty = r.ty0; ty <= r.ty1; ++ty) {
       for (int tx = r.tx0; tx <= r.tx1; ++tx) {
-        bins.refs[bins.begin[ty * grid.tiles_x + tx]++] = static_cast<std::uint32_t>(i);
+        bins.refs[bins.begin[ty * grid.tiles_x + tx]++] = index;
       }
     }
   }
-  for (int tile = num_tiles; tile > 0; --tile) bins.begin[tile] = bins.begin[tile - 1];
-  bins.begin[0] = 0;
+  RestoreBegins(bins.begin);
+  RestoreBegins(bins.row_begin);
 }
 
 }  // namespace tessera::raster::detail

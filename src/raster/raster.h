@@ -44,7 +44,10 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// blocks.full, blocks.partial, blocks.rejected_hiz: behind the block's
 /// hierarchical depth, only with kCullOcclusion and the depth test) and
 /// blocks.direct, the triangle-tile pairs small enough to skip the descent
-/// (these depend on tile_px), times raster.bin, sets counts.threads and
+/// (these depend on tile_px), bins.refs (per-tile bin references written:
+/// one per tile a small triangle's box touches) and bins.large (triangles
+/// whose box spans more than 16 tiles, binned once per tile row instead;
+/// both depend on tile_px), times raster.bin, sets counts.threads and
 /// stats.info engine=tiled, isa=<SIMD target that ran>. kCullOcclusion is
 /// conservative: the output is the same with or without it.
 /// options.threads workers (0: all hardware threads) run in a task arena of

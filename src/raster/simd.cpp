@@ -439,6 +439,32 @@ void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
   }
 }
 
+// Replays triangles[index[0 .. n)] of one chunk against the tile.
+void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::size_t n,
+                     const TileInput& input, EdgeScratch& scratch, TileCounts& counts) {
+  const TileTables& tab = *input.tables;
+  for (std::size_t k = 0; k < n; ++k) {
+    // The set-up triangles of a pass (megabytes) and the tile's depth have
+    // mostly left the cache when the tile runs: fetch the record (280
+    // bytes, 5 lines) 2·kPrefetchAhead entries ahead, and the depth under
+    // the box of the one kPrefetchAhead ahead (its record arrived by now).
+    if (k + 2 * kPrefetchAhead < n) PrefetchRecord(chunk.triangles[index[k + 2 * kPrefetchAhead]]);
+    if (k + kPrefetchAhead < n) PrefetchDepth(chunk.triangles[index[k + kPrefetchAhead]], input);
+    const RasterTriangle& t = chunk.triangles[index[k]];
+    const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
+                        std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
+    if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples <= kDirectSamples) {
+      SmallTriangle(t, chunk.mesh_id, input, box, counts);
+    } else {
+      DescendBlocks(t, chunk.mesh_id, input, box, scratch, counts);
+    }
+  }
+}
+
+// Indices merged from a tile's references and its row's large triangles per
+// piece: large enough that the prefetch distance rarely crosses a piece.
+constexpr std::size_t kMergedPiece = 256;
+
 // Counts are summed locally and added once, so that tasks of neighbouring
 // tiles do not write the shared per-tile array triangle by triangle.
 void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
@@ -447,27 +473,14 @@ void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
   TileCounts counts;
   for (std::size_t c = 0; c < input.num_chunks; ++c) {
     const ChunkView& chunk = input.chunks[c];
-    const ChunkBins& bins = *chunk.bins;
-    const std::uint32_t end = bins.begin[input.tile + 1];
-    for (std::uint32_t ref = bins.begin[input.tile]; ref < end; ++ref) {
-      // The set-up triangles of a pass (megabytes) and the tile's depth have
-      // mostly left the cache when the tile runs: fetch the record (280
-      // bytes, 5 lines) 2·kPrefetchAhead entries ahead, and the depth under
-      // the box of the one kPrefetchAhead ahead (its record arrived by now).
-      if (ref + 2 * kPrefetchAhead < end) {
-        PrefetchRecord(chunk.triangles[bins.refs[ref + 2 * kPrefetchAhead]]);
-      }
-      if (ref + kPrefetchAhead < end) {
-        PrefetchDepth(chunk.triangles[bins.refs[ref + kPrefetchAhead]], input);
-      }
-      const RasterTriangle& t = chunk.triangles[bins.refs[ref]];
-      const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
-                          std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
-      if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples <= kDirectSamples) {
-        SmallTriangle(t, chunk.mesh_id, input, box, counts);
-      } else {
-        DescendBlocks(t, chunk.mesh_id, input, box, scratch, counts);
-      }
+    TileBinReader reader(*chunk.bins, input.tile);
+    if (reader.refs_only()) {  // no large triangle in the tile's row: the bin in place
+      ReplayTriangles(chunk, reader.refs(), reader.num_refs(), input, scratch, counts);
+      continue;
+    }
+    std::uint32_t piece[kMergedPiece];
+    while (const std::size_t n = reader.Read(piece, kMergedPiece)) {
+      ReplayTriangles(chunk, piece, n, input, scratch, counts);
     }
   }
   tile_counts.written += counts.written;

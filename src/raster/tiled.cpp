@@ -240,7 +240,7 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
   const TileGrid& g = f.grid;
   tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
     bool empty = true;
-    for (const ChunkView& c : chunks) empty &= c.bins->begin[tile] == c.bins->begin[tile + 1];
+    for (const ChunkView& c : chunks) empty &= TileBinReader(*c.bins, tile).done();
     if (empty) return;
     const PixelRect rect = TileRect(g, tile);
     if (!cleared[tile]) {
@@ -309,6 +309,8 @@ void StartFrame(Frame& f) {
 void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stats) {
   const std::vector<Chunk>& chunks = f.memory->chunks;
   std::vector<ChunkState>& states = f.memory->states;
+  stats.Add("bins.refs", 0);  // reported even for an empty frame
+  stats.Add("bins.large", 0);
   for (std::size_t first = 0; first < chunks.size();) {
     const std::size_t count = PassEnd(chunks, first) - first;
     while (states.size() < count) {
@@ -320,6 +322,8 @@ void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stat
     for (std::size_t k = 0; k < count; ++k) {
       AccumulateCounts(counts, states[k].batch.counts);
       states[k].batch.counts = SetupCounts{};
+      stats.Add("bins.refs", static_cast<std::int64_t>(states[k].bins.refs.size()));
+      stats.Add("bins.large", states[k].bins.num_large);
     }
     TilePass(f, first, count, states, out, stats);
     first += count;

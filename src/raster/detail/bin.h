@@ -1,8 +1,12 @@
 // Binning: the tile grid of a frame and, per chunk of submitted triangles,
 // each tile's bin (the chunk's triangles whose bounding box touches the tile,
-// in submission order) stored as one compressed list per chunk.
+// in submission order). Small triangles are stored as one reference per tile
+// they touch; large ones once per tile row they span, with their column
+// range, so a full-screen triangle costs a few dozen entries instead of one
+// per tile. A tile's replay order merges the two (TileBinReader).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -30,13 +34,33 @@ struct TileSpan {
   std::int32_t tx0 = 0, tx1 = -1, ty0 = 0, ty1 = -1;
 };
 
-/// The bins of one chunk, CSR style: tile t's bin is
-/// refs[begin[t] .. begin[t + 1]), indices into the chunk's triangles in
-/// increasing (submission) order. Vectors keep their capacity across frames'
-/// passes, so steady state allocates nothing.
+/// A triangle whose span covers more than this many tiles is binned by tile
+/// rows (ChunkBins::large) instead of per tile. Measured on soups of large
+/// triangles at 64 px tiles: 4 and 16 bin alike; below, the rows' entries
+/// cost about what the per-tile references did (docs/performance.md).
+inline constexpr int kLargeTiles = 16;
+
+/// A large triangle in the list of one tile row: the tiles [tx0, tx1] of
+/// that row hold it.
+struct LargeRef {
+  std::uint32_t index = 0;  ///< into the chunk's triangles
+  std::int32_t tx0 = 0, tx1 = -1;
+};
+
+/// The bins of one chunk, CSR style, both lists in increasing (submission)
+/// order of indices into the chunk's triangles:
+///  - small triangles: tile t's references refs[begin[t] .. begin[t + 1]);
+///  - large triangles (span above kLargeTiles): tile row r's entries
+///    large[row_begin[r] .. row_begin[r + 1]), each with its columns.
+/// A triangle is in exactly one of the two. Vectors keep their capacity
+/// across frames' passes, so steady state allocates nothing.
 struct ChunkBins {
+  int tiles_x = 0;
   std::vector<std::uint32_t> begin;
   std::vector<std::uint32_t> refs;
+  std::vector<std::uint32_t> row_begin;
+  std::vector<LargeRef> large;
+  std::uint32_t num_large = 0;  ///< large triangles (each has one entry per row it spans)
   /// Scratch: each triangle's tile rectangle, found by the count pass and
   /// replayed by the fill pass, so that the fill pass reads 16 bytes per
   /// triangle instead of a RasterTriangle (~280 bytes).
@@ -46,5 +70,69 @@ struct ChunkBins {
 /// Fills `bins` for `triangles` (a count pass, a prefix sum, a fill pass).
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins);
+
+/// One tile's bin of one chunk in replay order: the two-way merge of the
+/// tile's references and the large entries of its row whose columns contain
+/// it. Both lists increase and a triangle is in only one, so the merge is
+/// exactly the submission order that one reference per touched tile would
+/// give. Reads in pieces into the caller's buffer, so no per-tile list is
+/// ever built.
+class TileBinReader {
+ public:
+  TileBinReader(const ChunkBins& bins, int tile)
+      : ref_(bins.refs.data() + bins.begin[tile]),
+        ref_end_(bins.refs.data() + bins.begin[tile + 1]),
+        large_(bins.large.data() + bins.row_begin[tile / bins.tiles_x]),
+        large_end_(bins.large.data() + bins.row_begin[tile / bins.tiles_x + 1]),
+        tx_(tile % bins.tiles_x) {
+    SkipLarge();
+  }
+
+  /// Whether no large triangle holds the tile (then its references alone
+  /// are the bin, in place: refs() and num_refs()).
+  bool refs_only() const { return large_ == large_end_; }
+  const std::uint32_t* refs() const { return ref_; }
+  std::size_t num_refs() const { return static_cast<std::size_t>(ref_end_ - ref_); }
+
+  /// Nothing (left) to replay.
+  bool done() const { return ref_ == ref_end_ && large_ == large_end_; }
+
+  /// Writes the next at most `capacity` indices to `out`; returns how many
+  /// (0 once done).
+  std::size_t Read(std::uint32_t* out, std::size_t capacity) {
+    std::size_t n = 0;
+    while (n < capacity && large_ != large_end_) {
+      const std::uint32_t next_large = large_->index;
+      while (n < capacity && ref_ != ref_end_ && *ref_ < next_large) out[n++] = *ref_++;
+      if (n == capacity) return n;
+      out[n++] = next_large;
+      ++large_;
+      SkipLarge();
+    }
+    while (n < capacity && ref_ != ref_end_) out[n++] = *ref_++;
+    return n;
+  }
+
+  /// Calls fn(index) for every index left, in order.
+  template <class Fn>
+  void ForEach(Fn&& fn) {
+    std::uint32_t piece[256];
+    while (const std::size_t n = Read(piece, 256)) {
+      for (std::size_t k = 0; k < n; ++k) fn(piece[k]);
+    }
+  }
+
+ private:
+  // Advances to the row's next entry whose columns contain the tile.
+  void SkipLarge() {
+    while (large_ != large_end_ && (tx_ < large_->tx0 || tx_ > large_->tx1)) ++large_;
+  }
+
+  const std::uint32_t* ref_;
+  const std::uint32_t* ref_end_;
+  const LargeRef* large_;
+  const LargeRef* large_end_;
+  std::int32_t tx_;
+};
 
 }  // namespace tessera::raster::detail
