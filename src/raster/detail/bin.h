@@ -81,10 +81,15 @@ class TileBinReader {
  public:
   TileBinReader(const ChunkBins& bins, int tile)
       : ref_(bins.refs.data() + bins.begin[tile]),
-        ref_end_(bins.refs.data() + bins.begin[tile + 1]),
-        large_(bins.large.data() + bins.row_begin[tile / bins.tiles_x]),
-        large_end_(bins.large.data() + bins.row_begin[tile / bins.tiles_x + 1]),
-        tx_(tile % bins.tiles_x) {
+        ref_end_(bins.refs.data() + bins.begin[tile + 1]) {
+    // Most chunks hold no large triangle: then no division for the row (a
+    // reader is made twice per tile and chunk: 16 M times for sphere_1m at
+    // 8 px tiles).
+    if (bins.num_large == 0) return;
+    const int ty = tile / bins.tiles_x;
+    large_ = bins.large.data() + bins.row_begin[ty];
+    large_end_ = bins.large.data() + bins.row_begin[ty + 1];
+    tx_ = tile - ty * bins.tiles_x;
     SkipLarge();
   }
 
@@ -130,9 +135,9 @@ class TileBinReader {
 
   const std::uint32_t* ref_;
   const std::uint32_t* ref_end_;
-  const LargeRef* large_;
-  const LargeRef* large_end_;
-  std::int32_t tx_;
+  const LargeRef* large_ = nullptr;
+  const LargeRef* large_end_ = nullptr;
+  std::int32_t tx_ = 0;
 };
 
 }  // namespace tessera::raster::detail
