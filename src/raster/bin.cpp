@@ -26,9 +26,11 @@ TileSpan TilesOf(const TileGrid& grid, const RasterTriangle& t) {
                   t.py_max / grid.tile_px};
 }
 
-bool IsLarge(const TileSpan& r) {
+bool IsLarge(const TileGrid& grid, const TileSpan& r) {
+  const int columns = r.tx1 - r.tx0 + 1;
   // int64: the product of two tile counts may exceed int32.
-  return static_cast<std::int64_t>(r.tx1 - r.tx0 + 1) * (r.ty1 - r.ty0 + 1) > kLargeTiles;
+  return static_cast<std::int64_t>(columns) * (r.ty1 - r.ty0 + 1) > kLargeTiles &&
+         columns * kLargeRowShare >= grid.tiles_x;
 }
 
 // Turns counts at [1, n] into CSR begins: begin[k] = sum of counts below k.
@@ -58,7 +60,7 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     const TileSpan r = TilesOf(grid, triangles[i]);
     bins.rects[i] = r;
-    if (IsLarge(r)) {
+    if (IsLarge(grid, r)) {
       ++bins.num_large;
       for (int ty = r.ty0; ty <= r.ty1; ++ty) ++row_count[ty];
       continue;
@@ -76,7 +78,7 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     const TileSpan r = bins.rects[i];
     const auto index = static_cast<std::uint32_t>(i);
-    if (IsLarge(r)) {
+    if (IsLarge(grid, r)) {
       for (int ty = r.ty0; ty <= r.ty1; ++ty) {
         bins.large[bins.row_begin[ty]++] = LargeRef{index, r.tx0, r.tx1};
       }

@@ -46,7 +46,8 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// blocks.direct, the triangle-tile pairs small enough to skip the descent
 /// (these depend on tile_px), bins.refs (per-tile bin references written:
 /// one per tile a small triangle's box touches) and bins.large (triangles
-/// whose box spans more than 16 tiles, binned once per tile row instead;
+/// whose box spans more than 16 tiles and a quarter of a tile row, binned
+/// once per tile row instead;
 /// both depend on tile_px), times raster.bin, sets counts.threads and
 /// stats.info engine=tiled, isa=<SIMD target that ran>. kCullOcclusion is
 /// conservative: the output is the same with or without it.

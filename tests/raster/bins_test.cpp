@@ -86,7 +86,8 @@ TEST(RasterBins, MergedReplayOrderEqualsPerTileReferences) {
       std::int64_t small_refs = 0, large = 0;
       for (const RasterTriangle& t : ts) {
         const std::int64_t touched = TilesTouched(g, t);
-        if (touched > detail::kLargeTiles) {
+        const int columns = t.px_max / g.tile_px - t.px_min / g.tile_px + 1;
+        if (touched > detail::kLargeTiles && columns * detail::kLargeRowShare >= g.tiles_x) {
           ++large;
         } else {
           small_refs += touched;
@@ -202,8 +203,9 @@ TEST(RasterBins, FullScreenQuadsMatchReferenceForEveryTileSizeAndThreadCount) {
         SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height) + " tile " +
                      std::to_string(tile) + " threads " + std::to_string(threads));
         const Stats stats = ExpectTiledMatches(s, options, oracle);
-        // Every triangle's box is the whole view: large exactly when the
-        // grid has more than kLargeTiles tiles, else one reference per tile.
+        // Every triangle's box is the whole view (every column): large
+        // exactly when the grid has more than kLargeTiles tiles, else one
+        // reference per tile.
         const TileGrid g = detail::MakeTileGrid(width, height, tile);
         const bool large = g.num_tiles() > detail::kLargeTiles;
         EXPECT_EQ(stats.counts.at("bins.large"), large ? 12 : 0);

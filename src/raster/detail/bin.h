@@ -34,11 +34,15 @@ struct TileSpan {
   std::int32_t tx0 = 0, tx1 = -1, ty0 = 0, ty1 = -1;
 };
 
-/// A triangle whose span covers more than this many tiles is binned by tile
-/// rows (ChunkBins::large) instead of per tile. Measured on soups of large
-/// triangles at 64 px tiles: 4 and 16 bin alike; below, the rows' entries
-/// cost about what the per-tile references did (docs/performance.md).
+/// A triangle is binned by tile rows (ChunkBins::large) instead of per tile
+/// when its span covers more than kLargeTiles tiles and at least
+/// 1/kLargeRowShare of a row's tiles: every tile of a row tests every entry
+/// of the row, so narrower triangles cost the tile stage more than their
+/// per-tile references cost the binning (measured: soups of 45 px
+/// triangles at 8 px tiles, 240 tiles a row, made the tile stage 30% slower
+/// with rows for all spans above 16 tiles; docs/performance.md).
 inline constexpr int kLargeTiles = 16;
+inline constexpr int kLargeRowShare = 4;
 
 /// A large triangle in the list of one tile row: the tiles [tx0, tx1] of
 /// that row hold it.
@@ -50,7 +54,7 @@ struct LargeRef {
 /// The bins of one chunk, CSR style, both lists in increasing (submission)
 /// order of indices into the chunk's triangles:
 ///  - small triangles: tile t's references refs[begin[t] .. begin[t + 1]);
-///  - large triangles (span above kLargeTiles): tile row r's entries
+///  - large triangles (see kLargeTiles): tile row r's entries
 ///    large[row_begin[r] .. row_begin[r + 1]), each with its columns.
 /// A triangle is in exactly one of the two. Vectors keep their capacity
 /// across frames' passes, so steady state allocates nothing.
