@@ -19,8 +19,8 @@ namespace tessera::raster::detail {
 inline constexpr int kBlockPx = 8;
 
 /// One chunk of a pass as the tile stage reads it: the chunk's set-up
-/// triangles and its bins (tile t replays triangles[bins->refs[r]] for r in
-/// [bins->begin[t], bins->begin[t + 1])). The same views serve every tile of
+/// triangles and its bins (tile t replays triangles[i] for the indices i of
+/// TileBinReader(*bins, t), in order). The same views serve every tile of
 /// the pass, so a tile builds no triangle list of its own.
 struct ChunkView {
   const RasterTriangle* triangles = nullptr;
