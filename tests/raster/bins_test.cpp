@@ -217,9 +217,10 @@ TEST(RasterBins, FullScreenQuadsMatchReferenceForEveryTileSizeAndThreadCount) {
 
 TEST(RasterBins, LargeSoupsMatchReferenceForEveryTileSizeAndThreadCount) {
   // A big overlapping soup (every triangle large at small tiles) and a mix
-  // of small and large over more than one pass (4 chunks of 4096 each).
+  // of small and large over more than one pass (a pass holds 16 MiB of
+  // set-up records, about 60000 triangles).
   const scene::Scene big = MixedSoup(41, 3000, 1.0, 3.0, 3.0, 203, 117);
-  const scene::Scene mixed = MixedSoup(42, 20000, 0.1, 4.0, 0.15, 211, 123);
+  const scene::Scene mixed = MixedSoup(42, 90000, 0.1, 4.0, 0.15, 211, 123);
   for (const scene::Scene* s : {&big, &mixed}) {
     const Oracle oracle = Reference(*s, RenderOptions{});
     for (int tile : {8, 16, 24, 64, 136, 1024}) {
@@ -237,7 +238,7 @@ TEST(RasterBins, LargeSoupsMatchReferenceForEveryTileSizeAndThreadCount) {
           EXPECT_EQ(stats.counts.at("bins.large"), 0);  // the view is one tile
         }
         if (s == &mixed && tile <= 64) {
-          EXPECT_GT(stats.counts.at("bins.refs"), 15000);
+          EXPECT_GT(stats.counts.at("bins.refs"), 60000);
         }
       }
     }
