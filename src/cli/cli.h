@@ -17,13 +17,6 @@ inline constexpr int kExitVerifyFailed = 1;
 inline constexpr int kExitBadInput = 2;
 
 /// Options every rendering command shares, as typed on the command line.
-/// The command line's A-buffer budget when neither --abuffer-budget nor the
-/// scene file gives one: 32 fragments per pixel leave no pixel of `glass` at
-/// 16 samples overflowing (8: 225 726 pixels, 16: 3 417; docs/abuffer.md),
-/// and the pool is per-thread scratch (33 × 4096 × 40 B ≈ 5.4 MB per thread
-/// at 64 px tiles), touched only where fragments are.
-inline constexpr int kDefaultABufferBudget = 32;
-
 struct CommonArgs {
   std::string scene_path;
   std::optional<int> width;
@@ -42,7 +35,7 @@ struct CommonArgs {
   std::string shading;  ///< empty: the scene file's "shading", else flat
   bool quiet = false;
   // Unset: the scene file's "method", "samples", "abuffer_budget", else
-  // zbuffer, 1 and kDefaultABufferBudget.
+  // zbuffer, 1 and RenderOptions' defaults.
   std::optional<std::string> method;
   std::optional<int> samples;
   bool no_depth_test = false;

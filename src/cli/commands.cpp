@@ -93,8 +93,6 @@ RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
     o.abuffer_budget = *a.abuffer_budget;
   } else if (s != nullptr && s->abuffer_budget) {
     o.abuffer_budget = *s->abuffer_budget;
-  } else {
-    o.abuffer_budget = kDefaultABufferBudget;
   }
   return o;
 }

@@ -49,7 +49,7 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
   cmd.add_option("--abuffer-budget", a.abuffer_budget,
                  "A-buffer fragment pool per tile, in fragments per pixel (default: the "
                  "scene file's \"abuffer_budget\", else " +
-                     std::to_string(tessera::cli::kDefaultABufferBudget) + ")");
+                     std::to_string(tessera::kDefaultABufferBudget) + ")");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only errors");
 }
 

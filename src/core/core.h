@@ -228,6 +228,13 @@ std::string_view ToString(Method method);
 /// Parses zbuffer, abuffer, painter, bsp, warnock, hidden-line.
 std::optional<Method> ParseMethod(std::string_view text);
 
+/// The A-buffer's fragments per pixel when nothing else says (the command
+/// line, the scene file and RenderOptions alike): 32 leave no pixel of
+/// `glass` at 16 samples overflowing (8: 225 726 pixels, 16: 3 417;
+/// docs/abuffer.md), and the tile pool is per-thread scratch (33 × 4096 ×
+/// 40 B ≈ 5.4 MB per thread at 64 px tiles), touched only where fragments are.
+inline constexpr int kDefaultABufferBudget = 32;
+
 /// Every knob of a frame. Each is reported in stats.
 struct RenderOptions {
   Engine engine = Engine::kTiled;
@@ -242,7 +249,7 @@ struct RenderOptions {
   Method method = Method::kZBuffer;
   int samples = 1;                         ///< samples per pixel (SamplePattern::Standard)
   bool depth_test = true;                  ///< false: later triangles always overwrite
-  int abuffer_budget = 8;                  ///< A-buffer pool: fragments per pixel of a tile
+  int abuffer_budget = kDefaultABufferBudget;  ///< A-buffer pool: fragments per pixel of a tile
 };
 
 /// What a stage measured: timings in milliseconds and counters, both keyed by
