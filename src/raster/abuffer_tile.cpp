@@ -18,28 +18,25 @@
 
 #include <algorithm>
 #include <bit>
-#include <cmath>
 #include <cstdint>
+#include <vector>
+
+#include "raster/detail/abuffer_run.h"
 
 namespace tessera::raster::detail {
 
 namespace {
 
-class FastRun {
+// The fast run of one sub-tile: ABufferRun's phases with triangles outside
+// the sub-tile skipped, transparent fragments appended in arrival order (the
+// SIMD front test where it decides every sample) and each list settled
+// before its opaque fragments go in.
+class FastRun : public ABufferRun {
  public:
   // `area` is the sub-tile of `tile` whose samples are in the scratch.
   FastRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
           ABufferScratch& scratch, const TileRect& tile, const TileRect& area)
-      : c_(context),
-        sc_(*context.sample),
-        tris_(triangles),
-        s_(scratch),
-        tile_(tile),
-        area_(area),
-        samples_(static_cast<int>(sc_.sample_x->size())),
-        unit_(std::ldexp(1.0, -sc_.subpixel_bits)),
-        float_depth_(sc_.format == DepthFormat::kF32 || sc_.format == DepthFormat::kF32Reversed),
-        reversed_(sc_.format == DepthFormat::kF32Reversed) {}
+      : ABufferRun(context, triangles, scratch, tile, area) {}
 
   bool Touches(const RasterTriangle& t) const {
     return t.px_min <= area_.x1 && t.px_max >= area_.x0 && t.py_min <= area_.y1 &&
@@ -47,52 +44,23 @@ class FastRun {
   }
 
   void Opaque(std::uint32_t i) {
-    const RasterTriangle& t = *tris_[i].triangle;
-    if (!Touches(t)) return;
-    if (float_depth_) {
-      DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
-      ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
-        const std::size_t base = SampleBase(px, py);
-        pixel.px = px;
-        pixel.py = py;
-        pixel.mask = mask;
-        c_.depth.test(pixel, s_.depth.data() + base, s_.owner.data() + base);
-      });
-      return;
-    }
-    ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
-      const std::size_t base = SampleBase(px, py);
-      for (std::uint64_t m = mask; m != 0; m &= m - 1) {
-        const int s = std::countr_zero(m);
-        const float d = Depth(t, PointOf(sc_, px, py, s));
-        if (!Closer(sc_.format, d, s_.depth[base + s])) continue;
-        s_.depth[base + s] = d;
-        s_.owner[base + s] = i;
-      }
-    });
+    if (Touches(*tris_[i].triangle)) ABufferRun::Opaque(i);
   }
 
   void Transparent(std::uint32_t i, ListCounts& counts) {
     const ABufferTriangle& tri = tris_[i];
     const RasterTriangle& t = *tri.triangle;
     if (!Touches(t)) return;
-    DepthPixel pixel{&t.depth, c_.offsets, 0, 0, 0, reversed_, i};
     ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
-      const std::size_t base = SampleBase(px, py);
-      Fragment f;
-      f.mesh_id = tri.mesh_id;
-      f.prim_id = t.prim;
-      f.alpha = tri.alpha;
       if (float_depth_) {
-        pixel.px = px;
-        pixel.py = py;
-        pixel.mask = mask;
+        const DepthPixel pixel = PixelOf(i, px, py, mask);
         FrontSamples front;
-        c_.depth.front(pixel, s_.depth.data() + base, front);
+        c_.depth.front(pixel, s_.depth.data() + SampleBase(px, py), front);
         // Zero depths (+0 and -0 compare equal, and the scalar fold keeps
         // the first) and undecided samples take the scalar loop.
         if (front.undecided == 0 && front.nearest != 0.0f && front.farthest != 0.0f) {
           if (front.front == 0) return;
+          Fragment f = SurfaceOf(tri);
           const glm::dvec3 b = BaryAt(t, PointOf(sc_, px, py, std::countr_zero(front.front)));
           f.b1 = static_cast<float>(b.y);
           f.b2 = static_cast<float>(b.z);
@@ -104,61 +72,18 @@ class FastRun {
         }
         c_.depth.depths(pixel, s_.lane_depths.data());
       }
-      for (std::uint64_t m = mask; m != 0; m &= m - 1) {
-        const int s = std::countr_zero(m);
-        const SamplePoint p = PointOf(sc_, px, py, s);
-        const float d = float_depth_ ? s_.lane_depths[s] : Depth(t, p);
-        if (!InFront(d, tri, base + s)) continue;
-        if (f.coverage == 0) {
-          const glm::dvec3 b = BaryAt(t, p);
-          f.b1 = static_cast<float>(b.y);
-          f.b2 = static_cast<float>(b.z);
-          f.depth = f.depth_far = d;
-        } else {
-          if (Closer(sc_.format, d, f.depth)) f.depth = d;
-          if (Closer(sc_.format, f.depth_far, d)) f.depth_far = d;
-        }
-        f.coverage |= std::uint64_t{1} << s;
-      }
+      const Fragment f = FrontFragment(tri, px, py, mask);
       if (f.coverage != 0) Append(f, px, py, counts);
     });
   }
 
-  // Phase 3 for one pixel: its list settled, then its opaque samples as one
-  // fragment per surface.
+  // Phase 3 for one pixel: its list settled, then ABufferRun's.
   void OpaqueFragments(int px, int py, ListCounts& counts) {
     PixelList& list = List(px, py);
     if (list.arrival_order) {
       SettleList(sc_.format, c_.budget, c_.full_mask, list, s_.replay.data());
     }
-    const std::size_t base = SampleBase(px, py);
-    std::uint64_t left = 0;
-    for (int s = 0; s < samples_; ++s) {
-      if (s_.owner[base + s] != kNoHit) left |= std::uint64_t{1} << s;
-    }
-    while (left != 0) {
-      const int first = std::countr_zero(left);
-      const ABufferTriangle& tri = tris_[s_.owner[base + first]];
-      Fragment f;
-      f.mesh_id = tri.mesh_id;
-      f.prim_id = tri.triangle->prim;
-      f.depth = f.depth_far = s_.depth[base + first];
-      const glm::dvec3 b = BaryAt(*tri.triangle, PointOf(sc_, px, py, first));
-      f.b1 = static_cast<float>(b.y);
-      f.b2 = static_cast<float>(b.z);
-      for (std::uint64_t m = left; m != 0; m &= m - 1) {
-        const int s = std::countr_zero(m);
-        const ABufferTriangle& other = tris_[s_.owner[base + s]];
-        if (other.mesh_id != f.mesh_id || other.triangle->prim != f.prim_id) continue;
-        const float d = s_.depth[base + s];
-        if (Closer(sc_.format, d, f.depth)) f.depth = d;
-        if (Closer(sc_.format, f.depth_far, d)) f.depth_far = d;
-        f.coverage |= std::uint64_t{1} << s;
-      }
-      left &= ~f.coverage;
-      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
-    }
-    if (c_.opaque != nullptr) WriteOpaque(px, py, base);
+    ABufferRun::OpaqueFragments(px, py, counts);
   }
 
  private:
@@ -166,61 +91,6 @@ class FastRun {
     AppendFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts,
                    s_.replay.data());
   }
-
-  // SampleDepth (tile.h) inline, the same operations: the sample in pixels
-  // (an exact scaling by 2^-bits), the plane, the clamp, the stored value.
-  float Depth(const RasterTriangle& t, const SamplePoint& p) const {
-    const double d = std::clamp(
-        t.depth.Evaluate(static_cast<double>(p.x) * unit_, static_cast<double>(p.y) * unit_), 0.0,
-        1.0);
-    return float_depth_ ? static_cast<float>(d) : StoreDepth(sc_.format, d);
-  }
-
-  PixelList& List(int px, int py) {
-    return s_.lists[static_cast<std::size_t>(py - tile_.y0) * tile_.width() + (px - tile_.x0)];
-  }
-
-  std::size_t SampleBase(int px, int py) const {
-    return (static_cast<std::size_t>(py - area_.y0) * area_.width() + (px - area_.x0)) * samples_;
-  }
-
-  // Whether a transparent sample at depth d lies in front of the opaque
-  // surface there, in the fragment order (depth, then mesh and primitive).
-  bool InFront(float d, const ABufferTriangle& tri, std::size_t index) const {
-    const float opaque = s_.depth[index];
-    if (Closer(sc_.format, d, opaque)) return true;
-    if (Closer(sc_.format, opaque, d) || s_.owner[index] == kNoHit) return false;
-    const ABufferTriangle& o = tris_[s_.owner[index]];
-    if (tri.mesh_id != o.mesh_id) return tri.mesh_id < o.mesh_id;
-    return tri.triangle->prim < o.triangle->prim;
-  }
-
-  void WriteOpaque(int px, int py, std::size_t base) const {
-    VisibilityBuffer& vis = *c_.opaque;
-    for (int s = 0; s < samples_; ++s) {
-      const std::uint32_t o = s_.owner[base + s];
-      if (o == kNoHit) continue;
-      const std::size_t index = vis.Index(px, py, s);
-      const RasterTriangle& t = *tris_[o].triangle;
-      const glm::dvec3 b = BaryAt(t, PointOf(sc_, px, py, s));
-      vis.depth[index] = s_.depth[base + s];
-      vis.mesh_id[index] = tris_[o].mesh_id;
-      vis.prim_id[index] = t.prim;
-      vis.b1[index] = static_cast<float>(b.y);
-      vis.b2[index] = static_cast<float>(b.z);
-    }
-  }
-
-  const ABufferContext& c_;
-  const SampleContext& sc_;
-  const std::vector<ABufferTriangle>& tris_;
-  ABufferScratch& s_;
-  TileRect tile_;  // the lists' pixels
-  TileRect area_;  // the samples' pixels
-  int samples_;
-  double unit_;       // pixels per sub-pixel unit
-  bool float_depth_;  // f32 formats store the float of d, no quantization
-  bool reversed_;
 };
 
 // The sub-tile's per-sample opaque depth and owner cleared.
@@ -309,15 +179,7 @@ void RasterizeABufferTile(const ABufferContext& context,
       const TileRect area{x0, y0, std::min(x0 + kSub - 1, tile.x1), std::min(y0 + kSub - 1, tile.y1)};
       ClearSamples(context, area, scratch);
       FastRun run(context, triangles, scratch, tile, area);
-      for (std::uint32_t i = 0; i < triangles.size(); ++i) {
-        if (triangles[i].alpha >= 1.0f) run.Opaque(i);
-      }
-      for (std::uint32_t i = 0; i < triangles.size(); ++i) {
-        if (triangles[i].alpha < 1.0f) run.Transparent(i, result.list_counts);
-      }
-      for (int py = area.y0; py <= area.y1; ++py) {
-        for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
-      }
+      RunPhases(run, triangles, area, result.list_counts);
     }
   }
   CopyOutLists(tile, scratch, result);

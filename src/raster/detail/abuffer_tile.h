@@ -1,7 +1,8 @@
 // The A-buffer's tile stage: one tile's bin (in submission order) resolved
 // into per-pixel fragment lists in a tile-resident pool; abuffer.cpp sets up
 // and bins the frame, abuffer_tile.cpp consumes one tile (the fast path),
-// abuffer_tile_simple.cpp does the same plainly (its oracle).
+// abuffer_tile_simple.cpp does the same plainly (its oracle); the run logic
+// the two share is detail/abuffer_run.h.
 #pragma once
 
 #include <algorithm>
