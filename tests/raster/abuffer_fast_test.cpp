@@ -80,26 +80,6 @@ void ExpectSameLists(const FragmentBuffer& a, const FragmentBuffer& b, const std
   }
 }
 
-// The isa names this build and CPU run.
-std::vector<std::string> RunnableIsas() {
-  std::vector<std::string> out;
-  for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
-    RenderOptions o;
-    o.method = Method::kABuffer;
-    o.isa = isa;
-    FragmentBuffer f;
-    Stats stats;
-    try {
-      RasterizeABuffer(testing::MakeScene(8, 8, testing::Camera90()), o, SamplePattern::Center(),
-                       {&f, nullptr}, stats);
-    } catch (const Error&) {
-      continue;
-    }
-    out.push_back(isa);
-  }
-  return out;
-}
-
 TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
   std::mt19937_64 rng(73);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -217,7 +197,7 @@ TEST(ABufferFast, DeferredInsertionEqualsSortedInsertion) {
 }
 
 TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
-  const std::vector<std::string> isas = RunnableIsas();
+  const std::vector<std::string> isas = testing::RunnableIsas();
   ASSERT_FALSE(isas.empty());
   int seed = 0;
   for (const std::string& isa : isas) {

@@ -249,7 +249,10 @@ TEST(RasterBins, EverySimdTargetMatchesTheReferenceOnLargeTriangles) {
   scene::Scene s = MixedSoup(43, 2000, 0.3, 3.0, 0.2, 150, 90);
   AddScreenQuad(s.meshes[0], -5.0);  // behind most, ahead of some
   int ran = 0;
-  for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
+  const std::vector<std::string> isas = testing::RunnableIsas();
+  ASSERT_FALSE(isas.empty());
+  EXPECT_EQ(isas.front(), "scalar");  // the portable target always runs
+  for (const std::string& isa : isas) {
     for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kU24}) {
       for (std::uint32_t cull : {kCullNone, kCullOcclusion}) {
         RenderOptions options;
@@ -258,16 +261,7 @@ TEST(RasterBins, EverySimdTargetMatchesTheReferenceOnLargeTriangles) {
         options.cull = cull;
         options.tile_px = 16;
         options.threads = 2;
-        VisibilityBuffer probe;
-        Stats probe_stats;
-        try {
-          RasterizeTiled(testing::MakeScene(8, 8, s.camera), options, SamplePattern::Center(),
-                         probe, probe_stats);
-        } catch (const Error& e) {
-          EXPECT_NE(std::string(isa), "scalar") << e.what();
-          continue;  // this CPU lacks the target
-        }
-        SCOPED_TRACE(std::string(isa) + " " + std::string(ToString(depth)) + " cull " +
+        SCOPED_TRACE(isa + " " + std::string(ToString(depth)) + " cull " +
                      std::to_string(cull));
         const Stats stats = ExpectTiledMatches(s, options, Reference(s, options));
         EXPECT_GT(stats.counts.at("bins.large"), 40);

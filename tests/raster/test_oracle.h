@@ -19,6 +19,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "core/core.h"
+#include "raster/raster.h"
 #include "scene/scene.h"
 
 namespace tessera::raster::testing {
@@ -69,6 +70,26 @@ inline scene::Scene MakeScene(int width, int height, const scene::Camera& camera
   s.height = height;
   s.camera = camera;
   return s;
+}
+
+/// The RenderOptions::isa names this build and CPU run, portable first: each
+/// is probed with an empty 8x8 frame of the tiled engine, which refuses a
+/// target the CPU lacks (the A-buffer picks its target the same way).
+inline std::vector<std::string> RunnableIsas() {
+  std::vector<std::string> out;
+  for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
+    RenderOptions options;
+    options.isa = isa;
+    VisibilityBuffer probe;
+    Stats stats;
+    try {
+      RasterizeTiled(MakeScene(8, 8, Camera90()), options, SamplePattern::Center(), probe, stats);
+    } catch (const Error&) {
+      continue;
+    }
+    out.push_back(isa);
+  }
+  return out;
 }
 
 /// Adds `mesh` as a new mesh with one instance placed by `model`.

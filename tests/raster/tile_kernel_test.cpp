@@ -33,26 +33,6 @@ scene::Mesh RandomTriangles(std::mt19937_64& rng, int n, double size) {
   return m;
 }
 
-
-// The isa names this CPU and build run (the portable one always).
-std::vector<std::string> RunnableIsas() {
-  std::vector<std::string> out;
-  for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
-    RenderOptions options;
-    options.isa = isa;
-    VisibilityBuffer vis;
-    Stats stats;
-    try {
-      RasterizeTiled(testing::MakeScene(8, 8, Camera90()), options, SamplePattern::Center(), vis,
-                     stats);
-    } catch (const Error&) {
-      continue;
-    }
-    out.push_back(isa);
-  }
-  return out;
-}
-
 // Renders with the reference and the tiled engine; returns the tiled stats.
 Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
                          const SamplePattern& pattern) {
@@ -70,7 +50,7 @@ TEST(RasterTileKernel, SmallTrianglePathMatchesTheReferenceOnEveryIsa) {
   scene::Scene s = testing::MakeScene(100, 60, Camera90());
   testing::AddInstance(s, RandomTriangles(rng, 1500, 0.05), glm::dmat4(1.0));
   testing::AddInstance(s, RandomTriangles(rng, 500, 0.12), glm::dmat4(1.0));
-  const std::vector<std::string> isas = RunnableIsas();
+  const std::vector<std::string> isas = testing::RunnableIsas();
   ASSERT_FALSE(isas.empty());
   for (const std::string& isa : isas) {
     for (int samples : {1, 2, 4, 8, 16}) {
@@ -110,7 +90,7 @@ TEST(RasterTileKernel, CornerSliversWithLargeEdgesMatchTheReference) {
                          tip + glm::dvec3(sx * far * (0.5 + u(rng)), sy * far, -u(rng)));
   }
   testing::AddInstance(s, m, glm::dmat4(1.0));
-  for (const std::string& isa : RunnableIsas()) {
+  for (const std::string& isa : testing::RunnableIsas()) {
     for (int bits : {8, 16}) {
       RenderOptions options;
       options.isa = isa;
@@ -141,7 +121,7 @@ TEST(RasterTileKernel, ThinTrianglesSkipRowsExactly) {
     testing::AddTriangle(m, a, a + d, a + d + w);
   }
   testing::AddInstance(s, m, glm::dmat4(1.0));
-  for (const std::string& isa : RunnableIsas()) {
+  for (const std::string& isa : testing::RunnableIsas()) {
     for (const SamplePattern& pattern : {SamplePattern::Center(), *SamplePattern::Standard(8)}) {
       RenderOptions options;
       options.isa = isa;
