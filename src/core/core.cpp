@@ -195,26 +195,15 @@ void ResizeArray(SampleArray<T>& v, std::size_t n) {
   v.resize(n);
 }
 
-// v.assign(n, value) with ResizeArray's storage rules.
-template <typename T>
-void Refill(SampleArray<T>& v, std::size_t n, T value) {
-  ResizeArray(v, n);
-  std::fill(v.begin(), v.end(), value);
-}
-
 }  // namespace
 
 void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat format) {
-  width = w;
-  height = h;
-  pattern = p;
-  depth_format = format;
-  const std::size_t n = static_cast<std::size_t>(w) * h * p.offsets.size();
-  Refill(depth, n, ClearDepth(format));
-  Refill(mesh_id, n, kNoHit);
-  Refill(prim_id, n, kNoHit);
-  Refill(b1, n, 0.0f);
-  Refill(b2, n, 0.0f);
+  Resize(w, h, p, format);
+  std::fill(depth.begin(), depth.end(), ClearDepth(format));
+  std::fill(mesh_id.begin(), mesh_id.end(), kNoHit);
+  std::fill(prim_id.begin(), prim_id.end(), kNoHit);
+  std::fill(b1.begin(), b1.end(), 0.0f);
+  std::fill(b2.begin(), b2.end(), 0.0f);
 }
 
 void VisibilityBuffer::Resize(int w, int h, const SamplePattern& p, DepthFormat format) {
