@@ -1,4 +1,5 @@
-"""Loads tools/bench's Google Benchmark JSON for bench_table.py and plot_bench.py.
+"""Loads tools/bench's Google Benchmark JSON for bench_table.py, plot_bench.py,
+plot_growth.py and plot_abuffer.py.
 
 A benchmark's name carries its parameters: "BM_Family/pos/key:value/..."
 (positional tokens such as a workload name in `pos`, key:value tokens in
@@ -6,9 +7,11 @@ A benchmark's name carries its parameters: "BM_Family/pos/key:value/..."
 separately (Peers). Where repetitions ran, the "min" aggregate (the fastest
 repetition) is used: contention on a shared machine only adds time.
 """
+import glob
 import json
 import os
 import re
+import sys
 
 UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 SHADING = {0: "depth", 1: "flat"}
@@ -75,15 +78,45 @@ def parse_name(b):
             b["pos"].append(token)
 
 
-def load_runs(path):
-    """(context, [benchmark]): the "min" aggregates, else medians, else iterations."""
-    if os.path.getsize(path) == 0:
-        return {}, []
+def read_json(path, who=None):
+    """The JSON document at path, or None when the file is empty or cut short:
+    a benchmark binary still running or one that died mid-run (tools/bench
+    reports those). `who`, the calling script, says so on stderr."""
     with open(path) as fh:
         try:
-            data = json.load(fh)
+            return json.load(fh)
         except json.JSONDecodeError:
-            return {}, []  # a binary that died mid-run; tools/bench reports it
+            if who:
+                sys.stderr.write(f"{who}: {path} is incomplete (still running?); left out\n")
+            return None
+
+
+def load_machine(bench_dir):
+    """tools/bench's description of the machine (machine.json), {} without one."""
+    path = os.path.join(bench_dir, "machine.json")
+    return (read_json(path) or {}) if os.path.exists(path) else {}
+
+
+def load_benchmarks(bench_dir, pattern, who=None):
+    """(context, [benchmark]) of the files in bench_dir named by the glob
+    `pattern`, in name order: one file, or the parts of a split run merged
+    (the context is the first part's). Every record as the file has it."""
+    context, benchmarks = None, []
+    for path in sorted(glob.glob(os.path.join(bench_dir, pattern))):
+        data = read_json(path, who)
+        if data is None:
+            continue
+        if context is None:
+            context = data.get("context", {})
+        benchmarks += data.get("benchmarks", [])
+    return context or {}, benchmarks
+
+
+def load_runs(path):
+    """(context, [benchmark]): the "min" aggregates, else medians, else iterations."""
+    data = read_json(path)
+    if data is None:
+        return {}, []
     runs = data.get("benchmarks", [])
     for statistic in ("min", "median"):
         chosen = [b for b in runs if b.get("aggregate_name") == statistic]
@@ -132,11 +165,7 @@ class Peers:
 
 class BenchData:
     def __init__(self, bench_dir):
-        self.machine = {}
-        path = os.path.join(bench_dir, "machine.json")
-        if os.path.exists(path):
-            with open(path) as fh:
-                self.machine = json.load(fh)
+        self.machine = load_machine(bench_dir)
         self.runs, self.contexts = {}, {}
         for f in sorted(os.listdir(bench_dir)):
             if f.endswith("_bench.json"):

@@ -11,11 +11,12 @@ second; the issue's cost targets checked) and OUT_DIR/abuffer.png (colour error
 versus frame time, log axes, one line per method and workload, points labelled
 by sample count). Generated: do not edit the outputs by hand.
 """
-import glob
-import json
 import os
 import re
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_data as bd  # noqa: E402
 
 NAME = re.compile(r"BM_(\w+)/(\w+)/samples:(\d+)")
 METHODS = {"ZBuffer": "z-buffer", "ABuffer": "A-buffer", "Msaa": "MSAA z-buffer",
@@ -26,24 +27,9 @@ SCENES = ["glass", "sphere_1m", "soup_1m"]
 def load(bench_dir):
     # abuffer_bench.json, or one file per part of a split run
     # (abuffer_bench.PART.json), merged.
-    data = {"benchmarks": []}
-    for name in sorted(glob.glob(os.path.join(bench_dir, "abuffer_bench*.json"))):
-        with open(name) as fh:
-            try:
-                part = json.load(fh)
-            except json.JSONDecodeError:
-                sys.stderr.write(f"plot_abuffer.py: {name} is incomplete (still running?); "
-                                 "left out\n")
-                continue
-        data.setdefault("context", part.get("context", {}))
-        data["benchmarks"] += part.get("benchmarks", [])
-    machine = {}
-    path = os.path.join(bench_dir, "machine.json")
-    if os.path.exists(path):
-        with open(path) as fh:
-            machine = json.load(fh)
+    context, benchmarks = bd.load_benchmarks(bench_dir, "abuffer_bench*.json", "plot_abuffer.py")
     rows = {}
-    for b in data.get("benchmarks", []):
+    for b in benchmarks:
         # Single runs, or the median of tools/bench's repetitions (it reports
         # aggregates only); of several, the fastest (noisy shared machine).
         if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
@@ -58,7 +44,7 @@ def load(bench_dir):
         old = rows.get(key)
         if old is None or "skipped" in old or b["real_time"] < old["real_time"]:
             rows[key] = b
-    return data.get("context", {}), machine, rows
+    return context, bd.load_machine(bench_dir), rows
 
 
 def machine_lines(context, machine):

@@ -12,14 +12,15 @@ process's CPU time per frame, counter cpu_ms, which other load on a shared
 machine does not inflate as it does wall time). Both files
 are generated; rerun tools/bench (or this script) instead of editing them.
 """
-import json
 import math
 import os
 import re
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_data as bd  # noqa: E402
+
 NAME = re.compile(r"BM_Visibility/([\w-]+)/triangles:(\d+)/threads:(\d+)")
-UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 CUTTING = ("painter", "bsp")  # the methods that cut triangles into pieces
 TESTING = ("painter", "hidden-line")  # the methods that count pair tests
 METHOD_ORDER = ["zbuffer", "zbuffer-reference", "painter", "bsp", "warnock", "hidden-line"]
@@ -27,15 +28,10 @@ METHOD_ORDER = ["zbuffer", "zbuffer-reference", "painter", "bsp", "warnock", "hi
 
 def load(bench_dir):
     """(context, machine, {(method, n): case}) with each case's fastest run or its skip."""
-    with open(os.path.join(bench_dir, "visibility_bench.json")) as fh:
-        data = json.load(fh)
-    machine = {}
-    path = os.path.join(bench_dir, "machine.json")
-    if os.path.exists(path):
-        with open(path) as fh:
-            machine = json.load(fh)
+    context, benchmarks = bd.load_benchmarks(bench_dir, "visibility_bench.json",
+                                             "plot_growth.py")
     cases = {}
-    for b in data.get("benchmarks", []):
+    for b in benchmarks:
         m = NAME.match(b.get("run_name", b["name"]))
         if not m or b.get("aggregate_name") not in (None, "min"):
             continue
@@ -44,12 +40,12 @@ def load(bench_dir):
         if b.get("error_occurred"):
             case.setdefault("skip", b.get("error_message", "skipped"))
             continue
-        wall = b["real_time"] * UNIT_MS[b["time_unit"]]
+        wall = bd.ms(b)
         t = b.get("cpu_ms", wall)
         if "ms" not in case or t < case["ms"]:
             case.update(b, ms=t, wall_ms=wall)
             case.pop("skip", None)
-    return data.get("context", {}), machine, cases
+    return context, bd.load_machine(bench_dir), cases
 
 
 def fit(points):
