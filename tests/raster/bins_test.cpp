@@ -26,6 +26,8 @@ using detail::ChunkBins;
 using detail::RasterTriangle;
 using detail::TileBinReader;
 using detail::TileGrid;
+using testing::ExpectTiledMatches;
+using testing::ReferenceFrame;
 
 // Triangles with random pixel boxes inside the viewport (the binning reads
 // nothing else): mostly small, some large, some full-screen, some empty.
@@ -124,30 +126,10 @@ TEST(RasterBins, MergedReplayOrderEqualsPerTileReferences) {
   EXPECT_EQ(grids, 30);
 }
 
-// The reference's output, once per scene and option set that it depends
-// on (not threads, tile_px or isa).
-struct Oracle {
-  VisibilityBuffer visibility;
-  Stats stats;
-};
-
-Oracle Reference(const scene::Scene& s, const RenderOptions& options) {
-  Oracle o;
-  RasterizeReference(s, options, SamplePattern::Center(), o.visibility, o.stats);
-  return o;
-}
-
-// Renders with the tiled engine and compares; returns its stats.
-Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
-                         const Oracle& oracle) {
-  VisibilityBuffer tiled;
-  Stats stats;
-  RasterizeTiled(s, options, SamplePattern::Center(), tiled, stats);
-  testing::ExpectSameVisibility(oracle.visibility, tiled);
-  for (const char* key : {"samples.written", "triangles.rasterized"}) {
-    EXPECT_EQ(stats.counts.at(key), oracle.stats.counts.at(key)) << key;
-  }
-  return stats;
+// The reference's frame at pixel centres, once per scene and option set that
+// it depends on (not threads, tile_px or isa).
+ReferenceFrame Reference(const scene::Scene& s, const RenderOptions& options) {
+  return testing::RenderReference(s, options, SamplePattern::Center());
 }
 
 // Two triangles covering the view at depth z (a quad past every border).
@@ -193,7 +175,7 @@ scene::Scene MixedSoup(std::uint64_t seed, int n, double large, double big, doub
 TEST(RasterBins, FullScreenQuadsMatchReferenceForEveryTileSizeAndThreadCount) {
   for (const auto& [width, height] : {std::pair{203, 117}, std::pair{64, 48}}) {
     const scene::Scene s = ScreenQuads(width, height);
-    const Oracle oracle = Reference(s, RenderOptions{});
+    const ReferenceFrame oracle = Reference(s, RenderOptions{});
     EXPECT_EQ(oracle.stats.counts.at("triangles.rasterized"), 12);
     for (int tile : {8, 16, 24, 32, 40, 48, 56, 64, 72, 96, 128, 200, 256, 512, 1000, 1024}) {
       for (int threads : {1, 2, 7, 16}) {
@@ -222,7 +204,7 @@ TEST(RasterBins, LargeSoupsMatchReferenceForEveryTileSizeAndThreadCount) {
   const scene::Scene big = MixedSoup(41, 3000, 1.0, 3.0, 3.0, 203, 117);
   const scene::Scene mixed = MixedSoup(42, 90000, 0.1, 4.0, 0.15, 211, 123);
   for (const scene::Scene* s : {&big, &mixed}) {
-    const Oracle oracle = Reference(*s, RenderOptions{});
+    const ReferenceFrame oracle = Reference(*s, RenderOptions{});
     for (int tile : {8, 16, 24, 64, 136, 1024}) {
       for (int threads : {1, 2, 7, 16}) {
         RenderOptions options;

@@ -1,6 +1,7 @@
-// Test-side oracle for the rasterizer: scenes built in code, camera rays from
-// the camera's own basis (independent of scene's matrices), ray-triangle hits
-// in double, and the edge band (how far snapping may move a projected edge).
+// Test-side oracle for the rasterizer: scenes built in code, the tiled engine
+// held against the reference engine, camera rays from the camera's own basis
+// (independent of scene's matrices), ray-triangle hits in double, and the
+// edge band (how far snapping may move a projected edge).
 #pragma once
 
 #include <algorithm>
@@ -49,6 +50,49 @@ inline void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuff
     ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]))
         << "sample " << i;
   }
+}
+
+/// The reference engine's frame: the oracle of the tiled engine, rendered
+/// once where many tiled frames are held against it (it does not depend on
+/// threads, tile_px or isa). Its visibility carries the sample pattern.
+struct ReferenceFrame {
+  VisibilityBuffer visibility;
+  Stats stats;
+};
+
+inline ReferenceFrame RenderReference(const scene::Scene& s, const RenderOptions& options,
+                                      const SamplePattern& pattern) {
+  ReferenceFrame r;
+  RasterizeReference(s, options, pattern, r.visibility, r.stats);
+  return r;
+}
+
+/// Renders `s` with the tiled engine on the reference's pattern and expects
+/// the reference's frame: the same samples bit for bit and every counter of
+/// the reference's contract equal (the tiled engine adds blocks.*, bins.*
+/// and threads). Returns the tiled stats.
+inline Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
+                                const ReferenceFrame& reference) {
+  VisibilityBuffer tiled;
+  Stats stats;
+  RasterizeTiled(s, options, reference.visibility.pattern, tiled, stats);
+  ExpectSameVisibility(reference.visibility, tiled);
+  for (const auto& [key, value] : reference.stats.counts) {
+    const auto it = stats.counts.find(key);
+    if (it == stats.counts.end()) {
+      ADD_FAILURE() << "the tiled engine does not count " << key;
+    } else {
+      EXPECT_EQ(it->second, value) << key;
+    }
+  }
+  EXPECT_EQ(stats.info["engine"], "tiled");
+  return stats;
+}
+
+/// The same against a reference frame rendered for this call.
+inline Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
+                                const SamplePattern& pattern) {
+  return ExpectTiledMatches(s, options, RenderReference(s, options, pattern));
 }
 
 /// The raster tests' camera: at the origin looking down -z, 90° vertical

@@ -18,6 +18,7 @@ namespace tessera::raster {
 namespace {
 
 using testing::Camera90;
+using testing::ExpectTiledMatches;
 
 // n triangles of about `size` world units (at depth 3 one pixel of a
 // 100-pixel-wide view is 0.06) at random depths, overlapping each other.
@@ -31,18 +32,6 @@ scene::Mesh RandomTriangles(std::mt19937_64& rng, int n, double size) {
                          c + size * glm::dvec3(u(rng), u(rng), u(rng)));
   }
   return m;
-}
-
-// Renders with the reference and the tiled engine; returns the tiled stats.
-Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
-                         const SamplePattern& pattern) {
-  VisibilityBuffer reference, tiled;
-  Stats reference_stats, tiled_stats;
-  RasterizeReference(s, options, pattern, reference, reference_stats);
-  RasterizeTiled(s, options, pattern, tiled, tiled_stats);
-  testing::ExpectSameVisibility(reference, tiled);
-  EXPECT_EQ(tiled_stats.counts.at("samples.written"), reference_stats.counts.at("samples.written"));
-  return tiled_stats;
 }
 
 TEST(RasterTileKernel, SmallTrianglePathMatchesTheReferenceOnEveryIsa) {

@@ -21,6 +21,7 @@ namespace tessera::raster {
 namespace {
 
 using testing::ErrorOf;
+using testing::ExpectTiledMatches;
 
 const std::filesystem::path kScenes = std::filesystem::path(TESSERA_SOURCE_DIR) / "scenes";
 
@@ -42,28 +43,6 @@ scene::Scene RandomSoup(std::uint64_t seed, int n, double size, int width, int h
     testing::AddInstance(s, m, glm::dmat4(1.0));
   }
   return s;
-}
-
-// Every counter of the reference's contract (not blocks.*, threads).
-void ExpectSameCounts(const Stats& reference, const Stats& tiled) {
-  for (const auto& [key, value] : reference.counts) {
-    ASSERT_EQ(tiled.counts.count(key), 1u) << key;
-    EXPECT_EQ(tiled.counts.at(key), value) << key;
-  }
-}
-
-
-// Renders with both engines and compares; returns the tiled stats.
-Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
-                         const SamplePattern& pattern) {
-  VisibilityBuffer reference, tiled;
-  Stats reference_stats, tiled_stats;
-  RasterizeReference(s, options, pattern, reference, reference_stats);
-  RasterizeTiled(s, options, pattern, tiled, tiled_stats);
-  testing::ExpectSameVisibility(reference, tiled);
-  ExpectSameCounts(reference_stats, tiled_stats);
-  EXPECT_EQ(tiled_stats.info["engine"], "tiled");
-  return tiled_stats;
 }
 
 TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
