@@ -59,7 +59,9 @@ TEST(AbufferExr, ChannelsCountCoverageAndFrontFragment) {
       EXPECT_EQ(read.channels.at("approximated").uints[p], b.approximated[p]);
       const std::uint32_t mesh = n ? b.fragments[b.first[p]].mesh_id : kNoHit;
       EXPECT_EQ(read.channels.at("meshId").uints[p], mesh);
-      if (n) EXPECT_EQ(read.channels.at("Z").values[p], b.fragments[b.first[p]].depth);
+      if (n) {
+        EXPECT_EQ(read.channels.at("Z").values[p], b.fragments[b.first[p]].depth);
+      }
     }
   }
 }
