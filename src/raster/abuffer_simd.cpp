@@ -150,6 +150,111 @@ void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& ou
   out.farthest = p.reversed ? low : high;
 }
 
+// FrontSamplesSimd and CoverageMaskRowSimd fused over a block of pixels:
+// the same lane operations in the same order (so the same bits), with what
+// they recompute per pixel hoisted: the plane's y term per row and sample,
+// the edge values stepped from pixel to pixel and row to row (exact int64),
+// the constants broadcast once.
+int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
+  const DI di;
+  const DD dd;
+  const DF df;
+  const std::size_t lanes = hn::Lanes(dd);
+  const RasterTriangle& t = *b.triangle;
+  const MaskTable& table = *b.table;
+  const SampleOffsets& offsets = *b.offsets;
+  const DepthPlane& plane = t.depth;
+  const std::size_t samples = static_cast<std::size_t>(table.samples);
+  const std::uint64_t keep = samples >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << samples) - 1;
+  const std::uint64_t lane_bits = lanes >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << lanes) - 1;
+  const int bits = b.subpixel_bits;
+  std::int64_t row_at[3], step_x[3], step_y[3];
+  for (int e = 0; e < 3; ++e) {
+    row_at[e] = EvaluateEdge(t.edges[e], std::int64_t{b.x0} << bits, std::int64_t{b.y0} << bits);
+    step_x[e] = -t.edges[e].dy * (std::int64_t{1} << bits);  // one pixel to the right
+    step_y[e] = t.edges[e].dx * (std::int64_t{1} << bits);   // one pixel down
+  }
+  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
+  const auto x0 = hn::Set(dd, plane.x0), ddx = hn::Set(dd, plane.ddx), d0 = hn::Set(dd, plane.d0);
+  const auto y0 = hn::Set(dd, plane.y0), ddy = hn::Set(dd, plane.ddy);
+  const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  const auto inf = hn::Set(df, HUGE_VALF), minus_inf = hn::Set(df, -HUGE_VALF);
+  alignas(64) double gy[MaskTable::kPadded];
+  int n = 0;
+  for (int py = b.y0; py <= b.y1; ++py) {
+    const auto vy = hn::Set(dd, static_cast<double>(py));
+    for (std::size_t k = 0; k < samples; k += lanes) {
+      hn::Store(hn::Mul(hn::Sub(hn::Add(vy, hn::LoadU(dd, offsets.y.data() + k)), y0), ddy), dd,
+                gy + k);
+    }
+    std::int64_t at[3] = {row_at[0], row_at[1], row_at[2]};
+    const float* opaque = b.opaque + static_cast<std::size_t>(py - b.y0) * b.opaque_row_stride;
+    for (int px = b.x0; px <= b.x1; ++px, opaque += samples) {
+      std::uint64_t mask = b.full_mask;
+      if (!b.full) {
+        const auto v0 = hn::Set(di, at[0]);
+        const auto v1 = hn::Set(di, at[1]);
+        const auto v2 = hn::Set(di, at[2]);
+        mask = 0;
+        for (std::size_t k = 0; k < samples; k += lanes) {
+          auto m = hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one);
+          m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
+          std::uint8_t packed[8] = {};
+          hn::StoreMaskBits(di, m, packed);
+          mask |= static_cast<std::uint64_t>(packed[0]) << k;  // at most 8 lanes
+        }
+        mask &= keep;
+        for (int e = 0; e < 3; ++e) at[e] += step_x[e];
+      }
+      if (mask == 0) continue;
+      const auto vx = hn::Set(dd, static_cast<double>(px));
+      auto lo = inf, hi = minus_inf;
+      std::uint64_t front = 0, undecided = 0;
+      for (std::size_t k = 0; k < samples; k += lanes) {
+        const std::uint8_t lane_mask = static_cast<std::uint8_t>((mask >> k) & lane_bits);
+        if (lane_mask == 0) continue;
+        const auto covered = hn::LoadMaskBits(df, &lane_mask);
+        // LaneDepths' operations, with (y - y0)·ddy from gy.
+        const auto gx = hn::Mul(hn::Sub(hn::Add(vx, hn::LoadU(dd, offsets.x.data() + k)), x0), ddx);
+        auto d = hn::Add(d0, hn::Add(gx, hn::Load(dd, gy + k)));
+        d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
+        const auto depth = hn::DemoteTo(df, d);
+        const auto o = hn::LoadU(df, opaque + k);
+        const auto closer = hn::And(covered, b.reversed ? hn::Gt(depth, o) : hn::Lt(depth, o));
+        const auto farther = b.reversed ? hn::Gt(o, depth) : hn::Lt(o, depth);
+        const auto open = hn::AndNot(hn::Or(closer, farther), covered);
+        std::uint8_t packed[8] = {};
+        hn::StoreMaskBits(df, closer, packed);
+        front |= static_cast<std::uint64_t>(packed[0]) << k;
+        hn::StoreMaskBits(df, open, packed);
+        undecided |= static_cast<std::uint64_t>(packed[0]) << k;
+        lo = hn::Min(lo, hn::IfThenElse(closer, depth, inf));
+        hi = hn::Max(hi, hn::IfThenElse(closer, depth, minus_inf));
+      }
+      FrontPixel& p = out[n++];
+      p.px = px;
+      p.py = py;
+      p.mask = mask;
+      p.front.front = front;
+      p.front.undecided = undecided;
+      if (front == 0) continue;
+      alignas(64) float lo_lanes[8], hi_lanes[8];
+      hn::Store(lo, df, lo_lanes);
+      hn::Store(hi, df, hi_lanes);
+      float low = lo_lanes[0], high = hi_lanes[0];
+      for (std::size_t i = 1; i < lanes; ++i) {
+        low = std::min(low, lo_lanes[i]);
+        high = std::max(high, hi_lanes[i]);
+      }
+      p.front.nearest = b.reversed ? high : low;
+      p.front.farthest = b.reversed ? low : high;
+    }
+    for (int e = 0; e < 3; ++e) row_at[e] += step_y[e];
+  }
+  return n;
+}
+
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -164,6 +269,7 @@ HWY_EXPORT(MaskCompiledTarget);
 HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
 HWY_EXPORT(FrontSamplesSimd);
+HWY_EXPORT(FrontBlockSimd);
 
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
   const std::size_t index = TableIndex(target);
@@ -184,7 +290,8 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
   }
   return DepthKernel{HWY_DISPATCH_TABLE(DepthTestSimd)[index],
                      HWY_DISPATCH_TABLE(DepthsSimd)[index],
-                     HWY_DISPATCH_TABLE(FrontSamplesSimd)[index]};
+                     HWY_DISPATCH_TABLE(FrontSamplesSimd)[index],
+                     HWY_DISPATCH_TABLE(FrontBlockSimd)[index]};
 }
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {
@@ -233,6 +340,31 @@ void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context
       out.undecided |= std::uint64_t{1} << s;
     }
   }
+}
+
+int FrontBlockReference(const SampleContext& context, const FrontBlock& block, FrontPixel* out) {
+  const RasterTriangle& t = *block.triangle;
+  const std::size_t samples = context.sample_x->size();
+  DepthPixel pixel{&t.depth, block.offsets, 0, 0, 0, block.reversed, 0};
+  int n = 0;
+  for (int py = block.y0; py <= block.y1; ++py) {
+    const float* opaque =
+        block.opaque + static_cast<std::size_t>(py - block.y0) * block.opaque_row_stride;
+    for (int px = block.x0; px <= block.x1; ++px, opaque += samples) {
+      const std::uint64_t mask =
+          block.full ? block.full_mask : CoverageMaskReference(t, context, px, py);
+      if (mask == 0) continue;
+      pixel.px = px;
+      pixel.py = py;
+      pixel.mask = mask;
+      FrontPixel& p = out[n++];
+      p.px = px;
+      p.py = py;
+      p.mask = mask;
+      FrontSamplesReference(t, context, pixel, opaque, p.front);
+    }
+  }
+  return n;
 }
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table) {

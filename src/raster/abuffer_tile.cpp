@@ -36,7 +36,8 @@ class FastRun : public ABufferRun {
   // `area` is the sub-tile of `tile` whose samples are in the scratch.
   FastRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
           ABufferScratch& scratch, const TileRect& tile, const TileRect& area)
-      : ABufferRun(context, triangles, scratch, tile, area) {}
+      : ABufferRun(context, triangles, scratch, tile, area),
+        bounds_(MakeSampleBounds(*context.sample)) {}
 
   bool Touches(const RasterTriangle& t) const {
     return t.px_min <= area_.x1 && t.px_max >= area_.x0 && t.py_min <= area_.y1 &&
@@ -51,30 +52,40 @@ class FastRun : public ABufferRun {
     const ABufferTriangle& tri = tris_[i];
     const RasterTriangle& t = *tri.triangle;
     if (!Touches(t)) return;
-    ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
-      if (float_depth_) {
-        const DepthPixel pixel = PixelOf(i, px, py, mask);
-        FrontSamples front;
-        c_.depth.front(pixel, s_.depth.data() + SampleBase(px, py), front);
-        // Zero depths (+0 and -0 compare equal, and the scalar fold keeps
-        // the first) and undecided samples take the scalar loop.
-        if (front.undecided == 0 && front.nearest != 0.0f && front.farthest != 0.0f) {
-          if (front.front == 0) return;
-          Fragment f = SurfaceOf(tri);
-          const glm::dvec3 b = BaryAt(t, PointOf(sc_, px, py, std::countr_zero(front.front)));
-          f.b1 = static_cast<float>(b.y);
-          f.b2 = static_cast<float>(b.z);
-          f.depth = front.nearest;
-          f.depth_far = front.farthest;
-          f.coverage = front.front;
-          Append(f, px, py, counts);
-          return;
-        }
-        c_.depth.depths(pixel, s_.lane_depths.data());
+    if (!float_depth_) {
+      ForEachCoveredPixel(c_, area_, t, s_, [&](int px, int py, std::uint64_t mask) {
+        const Fragment f = FrontFragment(tri, px, py, mask);
+        if (f.coverage != 0) Append(f, px, py, counts);
+      });
+      return;
+    }
+    const int x0 = std::max(t.px_min, area_.x0), x1 = std::min(t.px_max, area_.x1);
+    const int y0 = std::max(t.py_min, area_.y0), y1 = std::min(t.py_max, area_.y1);
+    FillMaskTable(t, sc_, s_.table);
+    FrontBlock block;
+    block.triangle = &t;
+    block.table = &s_.table;
+    block.offsets = c_.offsets;
+    block.opaque_row_stride = static_cast<std::size_t>(area_.width()) * samples_;
+    block.full_mask = c_.full_mask;
+    block.subpixel_bits = sc_.subpixel_bits;
+    block.reversed = reversed_;
+    if (x1 - x0 < kBlockPx && y1 - y0 < kBlockPx) {
+      // A small triangle (glass's are a few pixels): its box in one call,
+      // where the block descent would classify and run up to four blocks.
+      RunBlock(i, block, x0, x1, y0, y1, counts);
+      return;
+    }
+    for (int by = area_.y0 + (y0 - area_.y0) / kBlockPx * kBlockPx; by <= y1; by += kBlockPx) {
+      for (int bx = area_.x0 + (x0 - area_.x0) / kBlockPx * kBlockPx; bx <= x1; bx += kBlockPx) {
+        const PixelRect rect{std::max(bx, x0), std::min(bx + kBlockPx - 1, x1), std::max(by, y0),
+                             std::min(by + kBlockPx - 1, y1)};
+        const BlockClass c = ClassifyBlock(t, sc_.subpixel_bits, bounds_, rect);
+        if (c.reject) continue;
+        block.full = c.full;
+        RunBlock(i, block, rect.x0, rect.x1, rect.y0, rect.y1, counts);
       }
-      const Fragment f = FrontFragment(tri, px, py, mask);
-      if (f.coverage != 0) Append(f, px, py, counts);
-    });
+    }
   }
 
   // Phase 3 for one pixel: its list settled, then ABufferRun's.
@@ -87,10 +98,70 @@ class FastRun : public ABufferRun {
   }
 
  private:
+  // The fused kernel over pixels [x0, x1] × [y0, y1] of transparent
+  // triangle i, then a fragment per pixel with front samples: built in its
+  // list slot when the kernel decided every sample, else by the scalar fold.
+  void RunBlock(std::uint32_t i, FrontBlock& block, int x0, int x1, int y0, int y1,
+                ListCounts& counts) {
+    block.x0 = x0;
+    block.x1 = x1;
+    block.y0 = y0;
+    block.y1 = y1;
+    block.opaque = s_.depth.data() + SampleBase(x0, y0);
+    FrontPixel* pixels = s_.front_pixels.data();
+    const int n = c_.depth.front_block(block, pixels);
+    const ABufferTriangle& tri = tris_[i];
+    for (int k = 0; k < n; ++k) {
+      const FrontPixel& p = pixels[k];
+      const FrontSamples& front = p.front;
+      // Zero depths (+0 and -0 compare equal, and the scalar fold keeps the
+      // first) and undecided samples take the scalar loop.
+      if (front.undecided == 0 && (front.front == 0 || (front.nearest != 0.0f &&
+                                                        front.farthest != 0.0f))) {
+        if (front.front == 0) continue;
+        PixelList& list = List(p.px, p.py);
+        if (list.arrival_order && list.count < c_.budget) {
+          ++counts.insertions;
+          WriteFragment(tri, p, list.slots[list.count++]);
+          continue;
+        }
+        Fragment f;
+        WriteFragment(tri, p, f);
+        Append(f, p.px, p.py, counts);
+        continue;
+      }
+      c_.depth.depths(PixelOf(i, p.px, p.py, p.mask), s_.lane_depths.data());
+      const Fragment f = FrontFragment(tri, p.px, p.py, p.mask);
+      if (f.coverage != 0) Append(f, p.px, p.py, counts);
+    }
+  }
+
+  // The fragment of a pixel whose samples the kernel decided: what
+  // FrontFragment folds (PerspectiveBary's operations for the two
+  // barycentrics kept, at the lowest front sample).
+  void WriteFragment(const ABufferTriangle& tri, const FrontPixel& p, Fragment& f) const {
+    const RasterTriangle& t = *tri.triangle;
+    const SamplePoint at = PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front));
+    const double q0 = static_cast<double>(EvaluateEdge(t.edges[0], at.x, at.y)) * t.inv_w[0];
+    const double q1 = static_cast<double>(EvaluateEdge(t.edges[1], at.x, at.y)) * t.inv_w[1];
+    const double q2 = static_cast<double>(EvaluateEdge(t.edges[2], at.x, at.y)) * t.inv_w[2];
+    const double den = (q0 + q1) + q2;
+    f.depth = p.front.nearest;
+    f.depth_far = p.front.farthest;
+    f.mesh_id = tri.mesh_id;
+    f.prim_id = t.prim;
+    f.coverage = p.front.front;
+    f.alpha = tri.alpha;
+    f.b1 = static_cast<float>(((q0 * t.bary[0].y + q1 * t.bary[1].y) + q2 * t.bary[2].y) / den);
+    f.b2 = static_cast<float>(((q0 * t.bary[0].z + q1 * t.bary[1].z) + q2 * t.bary[2].z) / den);
+  }
+
   void Append(const Fragment& f, int px, int py, ListCounts& counts) {
     AppendFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts,
                    s_.replay.data());
   }
+
+  SampleBounds bounds_;  // the pattern's extremes, for the block descent
 };
 
 // The sub-tile's per-sample opaque depth and owner cleared.
@@ -173,6 +244,7 @@ void RasterizeABufferTile(const ABufferContext& context,
   const TileRect tile{result.x0, result.y0, result.x1, result.y1};
   constexpr int kSub = kABufferSubTilePx;
   PrepareScratch(context, tile, static_cast<std::size_t>(kSub) * kSub, scratch);
+  scratch.front_pixels.resize(kFrontBlockPixels);
   for (PixelList& list : scratch.lists) list.arrival_order = true;
   for (int y0 = tile.y0; y0 <= tile.y1; y0 += kSub) {
     for (int x0 = tile.x0; x0 <= tile.x1; x0 += kSub) {

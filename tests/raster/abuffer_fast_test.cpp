@@ -1,6 +1,6 @@
 // The A-buffer's fast tile path against its oracles, bit for bit: the SIMD
-// front test (detail/abuffer.h FrontSamples) against its scalar reference
-// on every target; deferred insertion (AppendFragment, SettleList) against
+// front test (detail/abuffer.h FrontSamples) and the fused block kernel
+// (FrontBlock) against their scalar references on every target; deferred insertion (AppendFragment, SettleList) against
 // InsertFragment on random fragment sequences; and whole frames of the fast
 // path (RasterizeABufferTile) against the simple one
 // (RasterizeABufferTileSimple) on random scenes with fixed seeds, for every
@@ -132,6 +132,109 @@ TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
           if (reference.nearest != 0.0f) {
             ASSERT_EQ(std::bit_cast<std::uint32_t>(simd.nearest),
                       std::bit_cast<std::uint32_t>(reference.nearest));
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryTarget) {
+  std::mt19937_64 rng(91);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<std::int64_t> coord(-1500, 4500);  // 8-bit grid, ~20 px
+  constexpr std::size_t kPad = detail::kDepthLanePad;
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
+      std::vector<std::int64_t> xs, ys;
+      const SamplePattern pattern = *SamplePattern::Standard(n);
+      for (const glm::dvec2& o : pattern.offsets) {
+        xs.push_back(detail::OffsetToFixed(o.x, 8));
+        ys.push_back(detail::OffsetToFixed(o.y, 8));
+      }
+      detail::SampleContext context;
+      context.format = format;
+      context.subpixel_bits = 8;
+      context.sample_x = &xs;
+      context.sample_y = &ys;
+      detail::SampleOffsets offsets;
+      detail::FillSampleOffsets(context, offsets);
+      const std::uint64_t full = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        for (int trial = 0; trial < 60; ++trial) {
+          std::array<detail::FixedPoint, 3> v;
+          for (auto& p : v) p = {coord(rng), coord(rng)};
+          if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
+          if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+          detail::RasterTriangle t;
+          t.edges = detail::MakeTriangleEdges(v);
+          // Planes past [0, 1] clamp to 0 or 1 (zero depths, equal depths).
+          t.depth = {u(rng) * 20, u(rng) * 20, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
+                     (trial % 9 == 0) ? 0.0 : 0.05 * u(rng)};
+          detail::MaskTable table;
+          detail::FillMaskTable(t, context, table);
+          detail::FrontBlock block;
+          block.triangle = &t;
+          block.table = &table;
+          block.offsets = &offsets;
+          block.full_mask = full;
+          block.reversed = format == DepthFormat::kF32Reversed;
+          block.x0 = static_cast<int>(rng() % 20) - 4;
+          block.y0 = static_cast<int>(rng() % 20) - 4;
+          block.x1 = block.x0 + static_cast<int>(rng() % 8);
+          block.y1 = block.y0 + static_cast<int>(rng() % 8);
+          block.full = trial % 13 == 0;
+          const int w = block.x1 - block.x0 + 1, h = block.y1 - block.y0 + 1;
+          block.opaque_row_stride = static_cast<std::size_t>(w + 3) * n;
+          // Opaque samples: random, the triangle's own depth there (a tie)
+          // or NaN.
+          std::vector<float> opaque(block.opaque_row_stride * h + kPad, 0.5f);
+          std::vector<float> depths(n + kPad);
+          for (int y = 0; y < h; ++y) {
+            for (int x = 0; x < w; ++x) {
+              detail::DepthPixel p{&t.depth, &offsets, block.x0 + x, block.y0 + y, full,
+                                   block.reversed, 0};
+              kernel.depths(p, depths.data());
+              for (int k = 0; k < n; ++k) {
+                const std::uint64_t pick = rng() % 6;
+                opaque[y * block.opaque_row_stride + x * n + k] =
+                    pick == 0   ? depths[k]
+                    : pick == 1 ? std::nanf("")
+                                : static_cast<float>(0.5 + 0.6 * u(rng));
+              }
+            }
+          }
+          block.opaque = opaque.data();
+          std::vector<detail::FrontPixel> simd(detail::kFrontBlockPixels);
+          std::vector<detail::FrontPixel> reference(detail::kFrontBlockPixels);
+          const int count = kernel.front_block(block, simd.data());
+          ASSERT_EQ(count, detail::FrontBlockReference(context, block, reference.data()))
+              << "target " << target << " n=" << n;
+          for (int i = 0; i < count; ++i) {
+            const detail::FrontPixel& a = simd[i];
+            const detail::FrontPixel& b = reference[i];
+            const std::string what = "target " + std::to_string(target) + " n=" +
+                                     std::to_string(n) + " pixel " + std::to_string(b.px) + "," +
+                                     std::to_string(b.py);
+            ASSERT_EQ(a.px, b.px) << what;
+            ASSERT_EQ(a.py, b.py) << what;
+            ASSERT_EQ(a.mask, b.mask) << what;
+            ASSERT_EQ(a.front.front, b.front.front) << what;
+            ASSERT_EQ(a.front.undecided, b.front.undecided) << what;
+            if (b.front.front == 0) continue;
+            // Equal as values (+0 and -0 may differ: the fast path takes the
+            // scalar loop for zero depths), bit for bit otherwise.
+            ASSERT_EQ(a.front.nearest, b.front.nearest) << what;
+            ASSERT_EQ(a.front.farthest, b.front.farthest) << what;
+            if (b.front.nearest != 0.0f) {
+              ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.nearest),
+                        std::bit_cast<std::uint32_t>(b.front.nearest)) << what;
+            }
+            if (b.front.farthest != 0.0f) {
+              ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.farthest),
+                        std::bit_cast<std::uint32_t>(b.front.farthest)) << what;
+            }
           }
         }
       }

@@ -106,10 +106,45 @@ struct FrontSamples {
 /// entries past them (loaded, ignored).
 using FrontFn = void (*)(const DepthPixel& pixel, const float* opaque, FrontSamples& out);
 
+/// A transparent triangle over a rectangle of pixels (the fast tile path's
+/// fused kernel): per pixel the coverage mask (MaskRow's, or full_mask where
+/// the block descent found the block inside every edge) and, where it is not
+/// empty, FrontSamples against the opaque depths; one call per rectangle
+/// instead of a mask call per row and a front call per pixel. Row py's
+/// opaque depths start at opaque + (py - y0) · opaque_row_stride, one pixel
+/// after another (the sub-tile's sample layout).
+struct FrontBlock {
+  const RasterTriangle* triangle = nullptr;
+  const MaskTable* table = nullptr;
+  const SampleOffsets* offsets = nullptr;
+  const float* opaque = nullptr;
+  std::size_t opaque_row_stride = 0;  ///< floats from one row's first pixel to the next's
+  std::uint64_t full_mask = 0;
+  int subpixel_bits = 8;
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;  ///< at most kFrontBlockPixels pixels
+  bool full = false;      ///< every sample of every pixel is covered
+  bool reversed = false;  ///< kF32Reversed
+};
+
+/// The most pixels a FrontBlock may hold: an 8 × 8 block.
+inline constexpr int kFrontBlockPixels = 64;
+
+/// One covered pixel of a FrontBlock: its mask and the front test of it.
+struct FrontPixel {
+  int px = 0, py = 0;
+  std::uint64_t mask = 0;
+  FrontSamples front;
+};
+
+/// Writes the block's pixels with a non-empty mask, row-major, to out
+/// (kFrontBlockPixels entries); returns how many.
+using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
+
 struct DepthKernel {
   DepthTestFn test = nullptr;
   DepthsFn depths = nullptr;
   FrontFn front = nullptr;
+  FrontBlockFn front_block = nullptr;
 };
 
 /// The depth kernels of a Highway target bit (as ChooseMaskKernel).
@@ -120,6 +155,8 @@ void DepthTestReference(const RasterTriangle& t, const SampleContext& context,
                         const DepthPixel& pixel, float* depth, std::uint32_t* owner);
 void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context,
                            const DepthPixel& pixel, const float* opaque, FrontSamples& out);
+/// FrontBlockFn by CoverageMaskReference and FrontSamplesReference per pixel.
+int FrontBlockReference(const SampleContext& context, const FrontBlock& block, FrontPixel* out);
 
 /// DepthCloser of core, inline: the per-sample loops and the list compare
 /// depths far too often for a call each.

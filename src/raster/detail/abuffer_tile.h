@@ -90,6 +90,7 @@ struct ABufferScratch {
   std::vector<PixelList> lists;
   std::vector<Fragment> replay;  ///< budget + 1 fragments for SettleList
   std::vector<std::uint64_t> masks;
+  std::vector<FrontPixel> front_pixels;  ///< the fast path's kernel output (FrontBlockFn)
   MaskTable table;
   FragmentArena arena;  ///< the thread's tile results
 };
