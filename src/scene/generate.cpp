@@ -209,15 +209,20 @@ Mesh Terrain(std::int64_t triangles) {
   Mesh m;
   const std::size_t cells = static_cast<std::size_t>(n - 1) * (n - 1);
   const std::size_t vertices = std::size_t{n} * n;
-  for (auto* a : {&m.x, &m.y, &m.z, &m.nx, &m.ny, &m.nz}) a->resize(vertices);
+  // Appended into reserved storage: resize would first zero every array
+  // (48 B per cell, 200 MB at terrain_8m) only for the loops to overwrite it.
+  Reserve(m, vertices, 2 * cells, true);
   for (std::size_t v = 0; v < vertices; ++v) {
     float out[6];
     TerrainVertex(n, v, out);
-    m.x[v] = out[0], m.y[v] = out[1], m.z[v] = out[2];
-    m.nx[v] = out[3], m.ny[v] = out[4], m.nz[v] = out[5];
+    m.x.push_back(out[0]), m.y.push_back(out[1]), m.z.push_back(out[2]);
+    m.nx.push_back(out[3]), m.ny.push_back(out[4]), m.nz.push_back(out[5]);
   }
-  m.indices.resize(6 * cells);
-  for (std::size_t c = 0; c < cells; ++c) TerrainCell(n, c, &m.indices[6 * c]);
+  for (std::size_t c = 0; c < cells; ++c) {
+    std::uint32_t tris[6];
+    TerrainCell(n, c, tris);
+    m.indices.insert(m.indices.end(), tris, tris + 6);
+  }
   return m;
 }
 
