@@ -255,6 +255,60 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
   return n;
 }
 
+// MaskRow's kernel and DepthTestSimd fused over a rectangle: the int64
+// coverage lanes and the double depth lanes are as many, so one lane group
+// of samples goes from its mask straight to its depth test, and a triangle
+// of a few pixels costs one call instead of one per row and per pixel.
+void OpaqueRectSimd(const OpaqueRect& r) {
+  const DI di;
+  const DF df;
+  const DU du;
+  const std::size_t lanes = hn::Lanes(di);
+  const RasterTriangle& t = *r.triangle;
+  const std::size_t samples = static_cast<std::size_t>(r.offsets->samples);
+  const int bits = r.subpixel_bits;
+  std::int64_t step[3];
+  for (int e = 0; e < 3; ++e) step[e] = -t.edges[e].dy * (std::int64_t{1} << bits);
+  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
+  const auto id = hn::Set(du, r.id);
+  for (int py = r.y0; py <= r.y1; ++py) {
+    std::int64_t at[3];
+    for (int e = 0; e < 3; ++e) {
+      at[e] = EvaluateEdge(t.edges[e], std::int64_t{r.x0} << bits, std::int64_t{py} << bits);
+    }
+    float* depth = r.depth + static_cast<std::size_t>(py - r.y0) * r.row_stride;
+    std::uint32_t* owner = r.owner + static_cast<std::size_t>(py - r.y0) * r.row_stride;
+    for (int px = r.x0; px <= r.x1; ++px, depth += samples, owner += samples) {
+      const auto v0 = hn::Set(di, at[0]);
+      const auto v1 = hn::Set(di, at[1]);
+      const auto v2 = hn::Set(di, at[2]);
+      for (int e = 0; e < 3; ++e) at[e] += step[e];
+      const DepthPixel p{&t.depth, r.offsets, px, py, 0, r.reversed, r.id};
+      for (std::size_t k = 0; k < samples; k += lanes) {
+        auto m = hn::FirstN(di, samples - k);
+        if (!r.full) {
+          const MaskTable& table = *r.table;
+          m = hn::And(m, hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
+          if (hn::AllFalse(di, m)) continue;
+        }
+        // At most 8 lanes: one byte holds the mask.
+        std::uint8_t packed[8] = {};
+        hn::StoreMaskBits(di, m, packed);
+        const auto covered = hn::LoadMaskBits(df, packed);
+        const auto d = LaneDepths(p, k);
+        const auto stored = hn::LoadU(df, depth + k);
+        const auto closer = r.reversed ? hn::Gt(d, stored) : hn::Lt(d, stored);
+        const auto pass = hn::And(covered, closer);
+        hn::StoreU(hn::IfThenElse(pass, d, stored), df, depth + k);
+        hn::StoreU(hn::IfThenElse(hn::RebindMask(du, pass), id, hn::LoadU(du, owner + k)), du,
+                   owner + k);
+      }
+    }
+  }
+}
+
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -270,6 +324,7 @@ HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
 HWY_EXPORT(FrontSamplesSimd);
 HWY_EXPORT(FrontBlockSimd);
+HWY_EXPORT(OpaqueRectSimd);
 
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
   const std::size_t index = TableIndex(target);
@@ -291,7 +346,8 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
   return DepthKernel{HWY_DISPATCH_TABLE(DepthTestSimd)[index],
                      HWY_DISPATCH_TABLE(DepthsSimd)[index],
                      HWY_DISPATCH_TABLE(FrontSamplesSimd)[index],
-                     HWY_DISPATCH_TABLE(FrontBlockSimd)[index]};
+                     HWY_DISPATCH_TABLE(FrontBlockSimd)[index],
+                     HWY_DISPATCH_TABLE(OpaqueRectSimd)[index]};
 }
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {
@@ -365,6 +421,21 @@ int FrontBlockReference(const SampleContext& context, const FrontBlock& block, F
     }
   }
   return n;
+}
+
+void OpaqueRectReference(const RasterTriangle& t, const SampleContext& context,
+                         const OpaqueRect& rect) {
+  const std::size_t samples = context.sample_x->size();
+  const std::uint64_t all = samples >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << samples) - 1;
+  for (int py = rect.y0; py <= rect.y1; ++py) {
+    for (int px = rect.x0; px <= rect.x1; ++px) {
+      const std::size_t base =
+          static_cast<std::size_t>(py - rect.y0) * rect.row_stride + (px - rect.x0) * samples;
+      const std::uint64_t mask = rect.full ? all : CoverageMaskReference(t, context, px, py);
+      const DepthPixel pixel{&t.depth, nullptr, px, py, mask, rect.reversed, rect.id};
+      DepthTestReference(t, context, pixel, rect.depth + base, rect.owner + base);
+    }
+  }
 }
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table) {

@@ -44,8 +44,46 @@ class FastRun : public ABufferRun {
            t.py_max >= area_.y0;
   }
 
+  // Phase 1 for opaque triangle i. For the f32 formats one fused kernel
+  // call (coverage mask and depth test, OpaqueRectFn) per triangle of at
+  // most a block's worth of pixels, else per block of the descent that the
+  // block test does not reject (without masks where it accepts the whole
+  // block): no call per row and per pixel, which cost more than the work
+  // on a mesh of pixel-sized triangles.
   void Opaque(std::uint32_t i) {
-    if (Touches(*tris_[i].triangle)) ABufferRun::Opaque(i);
+    const RasterTriangle& t = *tris_[i].triangle;
+    if (!Touches(t)) return;
+    if (!float_depth_) {
+      ABufferRun::Opaque(i);
+      return;
+    }
+    const PixelRect box{std::max(t.px_min, area_.x0), std::min(t.px_max, area_.x1),
+                        std::max(t.py_min, area_.y0), std::min(t.py_max, area_.y1)};
+    FillMaskTable(t, sc_, s_.table);
+    OpaqueRect rect;
+    rect.triangle = &t;
+    rect.table = &s_.table;
+    rect.offsets = c_.offsets;
+    rect.subpixel_bits = sc_.subpixel_bits;
+    rect.reversed = reversed_;
+    rect.id = i;
+    rect.row_stride = static_cast<std::size_t>(area_.width()) * samples_;
+    if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) <= kBlockPx * kBlockPx) {
+      OpaqueIn(box, rect);
+      return;
+    }
+    for (int by = area_.y0 + (box.y0 - area_.y0) / kBlockPx * kBlockPx; by <= box.y1;
+         by += kBlockPx) {
+      for (int bx = area_.x0 + (box.x0 - area_.x0) / kBlockPx * kBlockPx; bx <= box.x1;
+           bx += kBlockPx) {
+        const PixelRect block{std::max(bx, box.x0), std::min(bx + kBlockPx - 1, box.x1),
+                              std::max(by, box.y0), std::min(by + kBlockPx - 1, box.y1)};
+        const BlockClass c = ClassifyBlock(t, sc_.subpixel_bits, bounds_, block);
+        if (c.reject) continue;
+        rect.full = c.full;
+        OpaqueIn(block, rect);
+      }
+    }
   }
 
   void Transparent(std::uint32_t i, ListCounts& counts) {
@@ -88,13 +126,59 @@ class FastRun : public ABufferRun {
     }
   }
 
-  // Phase 3 for one pixel: its list settled, then ABufferRun's.
+  // Phase 3 for one pixel: its list settled, then ABufferRun's fragments
+  // and insertions in its order, from the pixel's distinct owners (in the
+  // order of their first sample, with their samples) gathered in one pass,
+  // instead of a look-up of the surface per sample and fragment.
   void OpaqueFragments(int px, int py, ListCounts& counts) {
     PixelList& list = List(px, py);
     if (list.arrival_order) {
       SettleList(sc_.format, c_.budget, c_.full_mask, list, s_.replay.data());
     }
-    ABufferRun::OpaqueFragments(px, py, counts);
+    const std::size_t base = SampleBase(px, py);
+    const std::uint32_t* owner = s_.owner.data() + base;
+    std::uint32_t ids[kMaxFragmentSamples];
+    std::uint64_t samples[kMaxFragmentSamples];
+    int n = 0;
+    for (int s = 0; s < samples_; ++s) {
+      const std::uint32_t o = owner[s];
+      if (o == kNoHit) continue;
+      int j = n - 1;  // most often the previous sample's owner
+      while (j >= 0 && ids[j] != o) --j;
+      if (j < 0) {
+        j = n++;
+        ids[j] = o;
+        samples[j] = 0;
+      }
+      samples[j] |= std::uint64_t{1} << s;
+    }
+    for (int j = 0; j < n; ++j) {
+      if (samples[j] == 0) continue;  // in an earlier owner's fragment
+      const ABufferTriangle& tri = tris_[ids[j]];
+      Fragment f;
+      f.mesh_id = tri.mesh_id;
+      f.prim_id = tri.triangle->prim;
+      f.coverage = samples[j];
+      // Owners of the same surface: the fan pieces of a clipped triangle.
+      for (int k = j + 1; k < n; ++k) {
+        const ABufferTriangle& other = tris_[ids[k]];
+        if (other.mesh_id != f.mesh_id || other.triangle->prim != f.prim_id) continue;
+        f.coverage |= samples[k];
+        samples[k] = 0;
+      }
+      const int first = std::countr_zero(f.coverage);
+      f.depth = f.depth_far = s_.depth[base + first];
+      for (std::uint64_t m = f.coverage & (f.coverage - 1); m != 0; m &= m - 1) {
+        const float d = s_.depth[base + std::countr_zero(m)];
+        if (Closer(sc_.format, d, f.depth)) f.depth = d;
+        if (Closer(sc_.format, f.depth_far, d)) f.depth_far = d;
+      }
+      const glm::dvec3 b = BaryAt(*tri.triangle, PointOf(sc_, px, py, first));
+      f.b1 = static_cast<float>(b.y);
+      f.b2 = static_cast<float>(b.z);
+      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
+    }
+    if (c_.opaque != nullptr) WriteOpaque(px, py, base);
   }
 
  private:
@@ -156,6 +240,18 @@ class FastRun : public ABufferRun {
     f.b2 = static_cast<float>(((q0 * t.bary[0].z + q1 * t.bary[1].z) + q2 * t.bary[2].z) / den);
   }
 
+  // The fused opaque kernel over the pixels `r` of the area.
+  void OpaqueIn(const PixelRect& r, OpaqueRect& rect) {
+    rect.x0 = r.x0;
+    rect.x1 = r.x1;
+    rect.y0 = r.y0;
+    rect.y1 = r.y1;
+    const std::size_t base = SampleBase(r.x0, r.y0);
+    rect.depth = s_.depth.data() + base;
+    rect.owner = s_.owner.data() + base;
+    c_.depth.opaque_rect(rect);
+  }
+
   void Append(const Fragment& f, int px, int py, ListCounts& counts) {
     AppendFragment(sc_.format, c_.budget, c_.full_mask, f, List(px, py), counts,
                    s_.replay.data());
@@ -170,6 +266,34 @@ void ClearSamples(const ABufferContext& context, const TileRect& area, ABufferSc
       static_cast<std::size_t>(area.width()) * area.height() * context.sample->sample_x->size();
   std::fill_n(s.depth.begin(), samples + kDepthLanePad, ClearDepth(context.sample->format));
   std::fill_n(s.owner.begin(), samples + kDepthLanePad, kNoHit);
+}
+
+// How many triangles ahead of the one running the opaque phase prefetches.
+constexpr std::size_t kPrefetchAhead = 4;
+
+// The tile's triangles by the sub-tiles their boxes touch (columns × rows of
+// kABufferSubTilePx, row-major): lists [0, parts) hold the opaque ones,
+// [parts, 2 parts) the transparent ones, each in submission order. One read
+// of each triangle's box per tile (most often a cache miss), not one per
+// sub-tile.
+void SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
+                      int columns, int rows, std::vector<std::vector<std::uint32_t>>& lists) {
+  constexpr int kSub = kABufferSubTilePx;
+  const std::size_t parts = static_cast<std::size_t>(columns) * rows;
+  if (lists.size() < 2 * parts) lists.resize(2 * parts);
+  for (std::vector<std::uint32_t>& list : lists) list.clear();
+  for (std::uint32_t i = 0; i < triangles.size(); ++i) {
+    const RasterTriangle& t = *triangles[i].triangle;
+    const int x0 = std::max(t.px_min, tile.x0), x1 = std::min(t.px_max, tile.x1);
+    const int y0 = std::max(t.py_min, tile.y0), y1 = std::min(t.py_max, tile.y1);
+    if (x0 > x1 || y0 > y1) continue;
+    const std::size_t first = triangles[i].alpha >= 1.0f ? 0 : parts;
+    for (int row = (y0 - tile.y0) / kSub; row <= (y1 - tile.y0) / kSub; ++row) {
+      for (int column = (x0 - tile.x0) / kSub; column <= (x1 - tile.x0) / kSub; ++column) {
+        lists[first + static_cast<std::size_t>(row) * columns + column].push_back(i);
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -246,12 +370,39 @@ void RasterizeABufferTile(const ABufferContext& context,
   PrepareScratch(context, tile, static_cast<std::size_t>(kSub) * kSub, scratch);
   scratch.front_pixels.resize(kFrontBlockPixels);
   for (PixelList& list : scratch.lists) list.arrival_order = true;
-  for (int y0 = tile.y0; y0 <= tile.y1; y0 += kSub) {
-    for (int x0 = tile.x0; x0 <= tile.x1; x0 += kSub) {
-      const TileRect area{x0, y0, std::min(x0 + kSub - 1, tile.x1), std::min(y0 + kSub - 1, tile.y1)};
+  const int columns = (tile.width() + kSub - 1) / kSub;
+  const int rows = (tile.height() + kSub - 1) / kSub;
+  SortIntoSubTiles(triangles, tile, columns, rows, scratch.sub_tile_triangles);
+  const std::size_t parts = static_cast<std::size_t>(columns) * rows;
+  for (int row = 0; row < rows; ++row) {
+    for (int column = 0; column < columns; ++column) {
+      const int x0 = tile.x0 + column * kSub, y0 = tile.y0 + row * kSub;
+      const TileRect area{x0, y0, std::min(x0 + kSub - 1, tile.x1),
+                          std::min(y0 + kSub - 1, tile.y1)};
       ClearSamples(context, area, scratch);
       FastRun run(context, triangles, scratch, tile, area);
-      RunPhases(run, triangles, area, result.list_counts);
+      // RunPhases over the sub-tile's triangles: the same phases in the
+      // same order, without the ones that miss it.
+      const std::size_t part = static_cast<std::size_t>(row) * columns + column;
+      const std::vector<std::uint32_t>& opaque = scratch.sub_tile_triangles[part];
+      for (std::size_t k = 0; k < opaque.size(); ++k) {
+        // The next triangles' edges and depth plane on their way into the
+        // cache (set-up triangles lie wherever their chunk put them).
+        if (k + kPrefetchAhead < opaque.size()) {
+          const auto* next =
+              reinterpret_cast<const char*>(triangles[opaque[k + kPrefetchAhead]].triangle);
+          __builtin_prefetch(next);
+          __builtin_prefetch(next + 64);
+          __builtin_prefetch(next + 128);
+        }
+        run.Opaque(opaque[k]);
+      }
+      for (const std::uint32_t i : scratch.sub_tile_triangles[parts + part]) {
+        run.Transparent(i, result.list_counts);
+      }
+      for (int py = area.y0; py <= area.y1; ++py) {
+        for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
+      }
     }
   }
   CopyOutLists(tile, scratch, result);

@@ -4,7 +4,9 @@
 // InsertFragment on random fragment sequences; and whole frames of the fast
 // path (RasterizeABufferTile) against the simple one
 // (RasterizeABufferTileSimple) on random scenes with fixed seeds, for every
-// target, pattern, depth format, budget (overflow included) and tile size.
+// target, pattern, depth format, budget (overflow included) and tile size;
+// the fused opaque kernel (OpaqueRectFn) against its scalar reference, and
+// the fast opaque phase on scenes of pixel-sized triangles.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -242,6 +244,92 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryTarget) {
   }
 }
 
+TEST(ABufferFast, OpaqueRectEqualsTheScalarReferenceOnEveryTarget) {
+  std::mt19937_64 rng(29);
+  std::uniform_int_distribution<std::int64_t> coord(-600, 3000);  // 8-bit grid: ~14 px
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr std::size_t kPad = detail::kDepthLanePad;
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
+      std::vector<std::int64_t> xs, ys;
+      const SamplePattern pattern = *SamplePattern::Standard(n);
+      for (const glm::dvec2& o : pattern.offsets) {
+        xs.push_back(detail::OffsetToFixed(o.x, 8));
+        ys.push_back(detail::OffsetToFixed(o.y, 8));
+      }
+      detail::SampleContext context;
+      context.format = format;
+      context.sample_x = &xs;
+      context.sample_y = &ys;
+      detail::SampleOffsets offsets;
+      detail::FillSampleOffsets(context, offsets);
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        for (int trial = 0; trial < 60; ++trial) {
+          std::array<detail::FixedPoint, 3> v;
+          for (auto& p : v) p = {coord(rng), coord(rng)};
+          if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
+          if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+          detail::RasterTriangle t;
+          t.edges = detail::MakeTriangleEdges(v);
+          // Planes past [0, 1] clamp to 0 or 1; flat ones tie with themselves.
+          t.depth = {u(rng) * 10, u(rng) * 10, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
+                     (trial % 5 == 0) ? 0.0 : 0.05 * u(rng)};
+          detail::MaskTable table;
+          detail::FillMaskTable(t, context, table);
+          detail::OpaqueRect rect;
+          rect.triangle = &t;
+          rect.table = &table;
+          rect.offsets = &offsets;
+          rect.x0 = -3 + static_cast<int>(rng() % 6);
+          rect.x1 = rect.x0 + static_cast<int>(rng() % 12);
+          rect.y0 = -3 + static_cast<int>(rng() % 6);
+          rect.y1 = rect.y0 + static_cast<int>(rng() % 12);
+          rect.full = trial % 7 == 0;
+          rect.reversed = format == DepthFormat::kF32Reversed;
+          rect.id = static_cast<std::uint32_t>(trial);
+          // Rows farther apart than the rectangle is wide: the stride counts.
+          const int width = rect.x1 - rect.x0 + 1, height = rect.y1 - rect.y0 + 1;
+          rect.row_stride = static_cast<std::size_t>(width + 2) * n;
+          const std::size_t size = rect.row_stride * height + kPad;
+          // Stored depths: random, the clear value or the triangle's own
+          // depth at the sample (a tie, which keeps the stored owner).
+          std::vector<float> own(size, ClearDepth(format));
+          std::vector<std::uint32_t> own_owner(size, kNoHit);
+          detail::OpaqueRect first = rect;
+          first.full = true;
+          first.depth = own.data();
+          first.owner = own_owner.data();
+          detail::OpaqueRectReference(t, context, first);
+          std::vector<float> depth(size);
+          std::vector<std::uint32_t> owner(size);
+          for (std::size_t k = 0; k < size; ++k) {
+            const std::uint64_t pick = rng() % 4;
+            depth[k] = pick == 0   ? own[k]
+                       : pick == 1 ? ClearDepth(format)
+                                   : static_cast<float>(0.5 + 0.6 * u(rng));
+            owner[k] = static_cast<std::uint32_t>(rng() % 1000);
+          }
+          std::vector<float> simd_depth = depth;
+          std::vector<std::uint32_t> simd_owner = owner;
+          rect.depth = simd_depth.data();
+          rect.owner = simd_owner.data();
+          kernel.opaque_rect(rect);
+          rect.depth = depth.data();
+          rect.owner = owner.data();
+          detail::OpaqueRectReference(t, context, rect);
+          for (std::size_t k = 0; k < size; ++k) {
+            ASSERT_EQ(std::bit_cast<std::uint32_t>(simd_depth[k]),
+                      std::bit_cast<std::uint32_t>(depth[k]))
+                << "target " << target << " n=" << n << " trial " << trial << " at " << k;
+            ASSERT_EQ(simd_owner[k], owner[k]) << "target " << target << " n=" << n;
+          }
+        }
+      }
+    }
+  }
+}
+
 // Random transparent fragments over few surfaces (so that some merge), with
 // depths drawn from a few values (ties, +0 and -0 among them).
 Fragment RandomFragment(std::mt19937_64& rng) {
@@ -342,6 +430,102 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
               EXPECT_GT(fast_stats.counts.at("abuffer.merged"), 0) << what;
             }
           }
+        }
+      }
+    }
+  }
+}
+
+// An opaque scene of pixel-sized triangles (the fast opaque phase's case):
+// a jittered grid of `cells` x `cells` quads, tilted in depth so that
+// neighbouring triangles share edges and every pixel has several owners,
+// drawn twice by identical instances (equal depths at every sample, which
+// keep the first) and once more by a coarse transparent copy in front of
+// part of it (lists that already hold fragments when the opaque ones go in).
+scene::Scene TinyTriangleScene(std::uint64_t seed, int cells) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  scene::Scene s = testing::MakeScene(83, 70, testing::Camera90());
+  const double cell = 4.0 / cells;  // about 1.4 px at z = -3 for 40 cells
+  std::vector<glm::dvec3> grid;
+  for (int j = 0; j <= cells; ++j) {
+    for (int i = 0; i <= cells; ++i) {
+      const double jitter = (i == 0 || j == 0 || i == cells || j == cells) ? 0.0 : 0.3;
+      const double x = -2.0 + cell * (i + jitter * u(rng)), y = -2.0 + cell * (j + jitter * u(rng));
+      grid.emplace_back(x, y, -3.0 + 0.3 * x + 0.1 * y + 0.01 * u(rng));
+    }
+  }
+  scene::Mesh m;
+  const auto at = [&](int i, int j) { return grid[static_cast<std::size_t>(j) * (cells + 1) + i]; };
+  for (int j = 0; j < cells; ++j) {
+    for (int i = 0; i < cells; ++i) {
+      testing::AddTriangle(m, at(i, j), at(i + 1, j), at(i + 1, j + 1));
+      testing::AddTriangle(m, at(i, j), at(i + 1, j + 1), at(i, j + 1));
+    }
+  }
+  testing::AddInstance(s, m, glm::dmat4(1.0));
+  testing::AddInstance(s, m, glm::dmat4(1.0));
+  scene::Mesh cover;
+  testing::AddTriangle(cover, {-1.0, -1.5, -2.5}, {1.5, -1.0, -2.6}, {0.0, 1.2, -2.4});
+  testing::AddInstance(s, cover, glm::dmat4(1.0));
+  s.instances.back().material.opacity = 0.5f;
+  return s;
+}
+
+TEST(ABufferFast, FastOpaquePhaseEqualsTheSimpleOneOnTinyTriangles) {
+  const std::vector<std::string> isas = testing::RunnableIsas();
+  ASSERT_FALSE(isas.empty());
+  int seed = 0;
+  for (const std::string& isa : isas) {
+    for (const int samples : {1, 2, 4, 8, 16, 32, 64}) {
+      for (const DepthFormat depth :
+           {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24, DepthFormat::kU16}) {
+        ++seed;
+        const int cells = seed % 2 == 0 ? 40 : 12;
+        const scene::Scene s = TinyTriangleScene(300 + seed, cells);
+        RenderOptions o;
+        o.method = Method::kABuffer;
+        o.samples = samples;
+        o.isa = isa;
+        o.depth = depth;
+        o.abuffer_budget = seed % 3 == 0 ? 2 : 32;
+        o.tile_px = seed % 2 == 0 ? 40 : 64;
+        o.threads = 2;
+        const SamplePattern pattern = *SamplePattern::Standard(samples);
+        FragmentBuffer fast, simple;
+        VisibilityBuffer fast_opaque, simple_opaque;
+        Stats fast_stats, simple_stats;
+        detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
+                                       detail::ABufferTilePath::kFast, fast_stats);
+        detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
+                                       detail::ABufferTilePath::kSimple, simple_stats);
+        const std::string what =
+            isa + " samples " + std::to_string(samples) + " depth " + std::string(ToString(depth));
+        ExpectSameLists(fast, simple, what);
+        testing::ExpectSameVisibility(fast_opaque, simple_opaque);
+        for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled"}) {
+          ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
+        }
+        // The scene has what it is meant to: pixels of several opaque
+        // surfaces, and of one that covers all their samples.
+        int shared = 0, whole = 0;
+        for (std::size_t p = 0; p + 1 < fast.first.size(); ++p) {
+          int opaque = 0;
+          for (std::uint32_t k = fast.first[p]; k < fast.first[p + 1]; ++k) {
+            if (fast.fragments[k].alpha < 1.0f) continue;
+            ++opaque;
+            if (fast.fragments[k].coverage ==
+                (samples == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << samples) - 1)) {
+              ++whole;
+            }
+          }
+          if (opaque >= 2) ++shared;
+        }
+        if (samples >= 4) {
+          EXPECT_GT(shared, cells == 40 ? 1000 : 100) << what;
+        }
+        if (cells == 12) {
+          EXPECT_GT(whole, 0) << what;
         }
       }
     }

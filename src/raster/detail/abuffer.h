@@ -140,11 +140,34 @@ struct FrontPixel {
 /// (kFrontBlockPixels entries); returns how many.
 using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
 
+/// The opaque phase of the fast tile path for one triangle over a rectangle
+/// of pixels, in one call (an f32 depth format): per pixel, row-major, the
+/// coverage mask of MaskRow's kernel (or every sample when `full`) and the
+/// depth test of DepthTestFn over it. depth and owner point at pixel
+/// (x0, y0)'s first sample; a pixel's samples follow one another and rows
+/// are `row_stride` samples apart. What CoverageMaskReference per pixel and
+/// DepthTestReference over its mask give, bit for bit.
+struct OpaqueRect {
+  const RasterTriangle* triangle = nullptr;
+  const MaskTable* table = nullptr;  ///< FillMaskTable's (read unless `full`)
+  const SampleOffsets* offsets = nullptr;
+  int subpixel_bits = 8;
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+  bool full = false;  ///< every sample of the rectangle is covered
+  bool reversed = false;
+  std::uint32_t id = 0;
+  float* depth = nullptr;
+  std::uint32_t* owner = nullptr;
+  std::size_t row_stride = 0;
+};
+using OpaqueRectFn = void (*)(const OpaqueRect& rect);
+
 struct DepthKernel {
   DepthTestFn test = nullptr;
   DepthsFn depths = nullptr;
   FrontFn front = nullptr;
   FrontBlockFn front_block = nullptr;
+  OpaqueRectFn opaque_rect = nullptr;
 };
 
 /// The depth kernels of a Highway target bit (as ChooseMaskKernel).
@@ -157,6 +180,9 @@ void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context
                            const DepthPixel& pixel, const float* opaque, FrontSamples& out);
 /// FrontBlockFn by CoverageMaskReference and FrontSamplesReference per pixel.
 int FrontBlockReference(const SampleContext& context, const FrontBlock& block, FrontPixel* out);
+/// OpaqueRectFn's reference (rect.table, offsets and reversed unused).
+void OpaqueRectReference(const RasterTriangle& t, const SampleContext& context,
+                         const OpaqueRect& rect);
 
 /// DepthCloser of core, inline: the per-sample loops and the list compare
 /// depths far too often for a call each.

@@ -91,6 +91,8 @@ struct ABufferScratch {
   std::vector<Fragment> replay;  ///< budget + 1 fragments for SettleList
   std::vector<std::uint64_t> masks;
   std::vector<FrontPixel> front_pixels;  ///< the fast path's kernel output (FrontBlockFn)
+  /// The fast path's triangles per sub-tile (indices into the tile's bin).
+  std::vector<std::vector<std::uint32_t>> sub_tile_triangles;
   MaskTable table;
   FragmentArena arena;  ///< the thread's tile results
 };
