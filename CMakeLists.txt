@@ -70,6 +70,11 @@ tessera_module(visibility PUBLIC tessera_scene tessera_geometry tessera_core)
 tessera_module(truth PUBLIC tessera_scene tessera_core PRIVATE embree TBB::tbb)
 tessera_module(compare PUBLIC tessera_scene tessera_geometry tessera_core)
 tessera_module(shade PUBLIC tessera_scene tessera_core PRIVATE TBB::tbb)
+# GCC 12 -O3: the SLP vectorizer drops a double→float→double rounding that
+# the A-buffer resolve relies on (src/shade/resolve.cpp RoundToFloat).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/shade/resolve.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-slp-vectorize)
+endif()
 tessera_module(io PUBLIC tessera_core nlohmann_json::nlohmann_json
                PRIVATE OpenEXR::OpenEXR Imath::Imath PNG::PNG)
 tessera_module(api PUBLIC tessera_raster tessera_visibility tessera_truth tessera_compare tessera_shade
