@@ -32,6 +32,10 @@ void Resort(DepthFormat format, PixelList& list, int i) {
   }
 }
 
+// Lists longer than this are checked for repeated surfaces by replaying
+// them (InsertFragment), not by comparing keys.
+constexpr int kMaxSettleKeys = 64;
+
 // The farther of two stored depths.
 float Farther(DepthFormat format, float a, float b) { return Closer(format, a, b) ? b : a; }
 
@@ -106,10 +110,21 @@ void SettleList(DepthFormat format, int budget, std::uint64_t full_mask, PixelLi
   list.arrival_order = false;
   Fragment* s = list.slots;
   const int n = list.count;
-  bool plain = true;  // distinct surfaces, no NaN depth
+  // One fragment is its own sorted list (and inserting it alone changes
+  // nothing, whatever its depth).
+  if (n < 2) return;
+  // Distinct surfaces and no NaN depth: the surfaces as one key each, every
+  // pair compared without a branch (lists are short: glass holds ~6).
+  std::uint64_t keys[kMaxSettleKeys];
+  bool plain = n <= kMaxSettleKeys;
   for (int i = 0; i < n && plain; ++i) {
     plain = s[i].depth == s[i].depth;
-    for (int j = 0; j < i && plain; ++j) plain = !SameSurface(s[i], s[j]);
+    keys[i] = (std::uint64_t{s[i].mesh_id} << 32) | s[i].prim_id;
+  }
+  for (int i = 1; i < n && plain; ++i) {
+    bool repeated = false;
+    for (int j = 0; j < i; ++j) repeated |= keys[i] == keys[j];
+    plain = !repeated;
   }
   if (plain) {
     // Insertion sort: what InsertFragment's Resort does for each arrival.

@@ -154,19 +154,22 @@ void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& ou
 // the same lane operations in the same order (so the same bits), with what
 // they recompute per pixel hoisted: the plane's y term per row and sample,
 // the edge values stepped from pixel to pixel and row to row (exact int64),
-// the constants broadcast once.
-int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
+// the constants broadcast once. kSamples > 0 fixes the pattern's count (the
+// lane groups unrolled, the table and offsets held in registers), 0 reads
+// it from the table.
+template <bool kReversed, std::size_t kSamples>
+HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
   const DI di;
   const DD dd;
   const DF df;
-  const std::size_t lanes = hn::Lanes(dd);
+  constexpr std::size_t lanes = hn::MaxLanes(DD());
   const RasterTriangle& t = *b.triangle;
   const MaskTable& table = *b.table;
   const SampleOffsets& offsets = *b.offsets;
   const DepthPlane& plane = t.depth;
-  const std::size_t samples = static_cast<std::size_t>(table.samples);
+  const std::size_t samples = kSamples > 0 ? kSamples : static_cast<std::size_t>(table.samples);
   const std::uint64_t keep = samples >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << samples) - 1;
-  const std::uint64_t lane_bits = lanes >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << lanes) - 1;
+  constexpr std::uint64_t lane_bits = (std::uint64_t{1} << lanes) - 1;  // at most 8 lanes
   const int bits = b.subpixel_bits;
   std::int64_t row_at[3], step_x[3], step_y[3];
   for (int e = 0; e < 3; ++e) {
@@ -178,13 +181,15 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
   const auto x0 = hn::Set(dd, plane.x0), ddx = hn::Set(dd, plane.ddx), d0 = hn::Set(dd, plane.d0);
   const auto y0 = hn::Set(dd, plane.y0), ddy = hn::Set(dd, plane.ddy);
   const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  // Masked-off lanes hold infinities, which never win a min or max over a
+  // non-empty front (the depths are clamped to [0, 1]).
   const auto inf = hn::Set(df, HUGE_VALF), minus_inf = hn::Set(df, -HUGE_VALF);
   alignas(64) double gy[MaskTable::kPadded];
   int n = 0;
   for (int py = b.y0; py <= b.y1; ++py) {
     const auto vy = hn::Set(dd, static_cast<double>(py));
     for (std::size_t k = 0; k < samples; k += lanes) {
-      hn::Store(hn::Mul(hn::Sub(hn::Add(vy, hn::LoadU(dd, offsets.y.data() + k)), y0), ddy), dd,
+      hn::Store(hn::Mul(hn::Sub(hn::Add(vy, hn::Load(dd, offsets.y.data() + k)), y0), ddy), dd,
                 gy + k);
     }
     std::int64_t at[3] = {row_at[0], row_at[1], row_at[2]};
@@ -197,12 +202,12 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
         const auto v2 = hn::Set(di, at[2]);
         mask = 0;
         for (std::size_t k = 0; k < samples; k += lanes) {
-          auto m = hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one);
-          m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
-          m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
+          auto m = hn::Gt(hn::Add(v0, hn::Load(di, table.offset[0].data() + k)), minus_one);
+          m = hn::And(m, hn::Gt(hn::Add(v1, hn::Load(di, table.offset[1].data() + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v2, hn::Load(di, table.offset[2].data() + k)), minus_one));
           std::uint8_t packed[8] = {};
           hn::StoreMaskBits(di, m, packed);
-          mask |= static_cast<std::uint64_t>(packed[0]) << k;  // at most 8 lanes
+          mask |= static_cast<std::uint64_t>(packed[0]) << k;
         }
         mask &= keep;
         for (int e = 0; e < 3; ++e) at[e] += step_x[e];
@@ -216,13 +221,13 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
         if (lane_mask == 0) continue;
         const auto covered = hn::LoadMaskBits(df, &lane_mask);
         // LaneDepths' operations, with (y - y0)·ddy from gy.
-        const auto gx = hn::Mul(hn::Sub(hn::Add(vx, hn::LoadU(dd, offsets.x.data() + k)), x0), ddx);
+        const auto gx = hn::Mul(hn::Sub(hn::Add(vx, hn::Load(dd, offsets.x.data() + k)), x0), ddx);
         auto d = hn::Add(d0, hn::Add(gx, hn::Load(dd, gy + k)));
         d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
         const auto depth = hn::DemoteTo(df, d);
         const auto o = hn::LoadU(df, opaque + k);
-        const auto closer = hn::And(covered, b.reversed ? hn::Gt(depth, o) : hn::Lt(depth, o));
-        const auto farther = b.reversed ? hn::Gt(o, depth) : hn::Lt(o, depth);
+        const auto closer = hn::And(covered, kReversed ? hn::Gt(depth, o) : hn::Lt(depth, o));
+        const auto farther = kReversed ? hn::Gt(o, depth) : hn::Lt(o, depth);
         const auto open = hn::AndNot(hn::Or(closer, farther), covered);
         std::uint8_t packed[8] = {};
         hn::StoreMaskBits(df, closer, packed);
@@ -239,16 +244,12 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
       p.front.front = front;
       p.front.undecided = undecided;
       if (front == 0) continue;
-      alignas(64) float lo_lanes[8], hi_lanes[8];
-      hn::Store(lo, df, lo_lanes);
-      hn::Store(hi, df, hi_lanes);
-      float low = lo_lanes[0], high = hi_lanes[0];
-      for (std::size_t i = 1; i < lanes; ++i) {
-        low = std::min(low, lo_lanes[i]);
-        high = std::max(high, hi_lanes[i]);
-      }
-      p.front.nearest = b.reversed ? high : low;
-      p.front.farthest = b.reversed ? low : high;
+      // Which of two equal values a lane reduction keeps may differ from
+      // the scalar fold only for +0 and -0, which the caller redoes.
+      const float low = hn::GetLane(hn::MinOfLanes(df, lo));
+      const float high = hn::GetLane(hn::MaxOfLanes(df, hi));
+      p.front.nearest = kReversed ? high : low;
+      p.front.farthest = kReversed ? low : high;
     }
     for (int e = 0; e < 3; ++e) row_at[e] += step_y[e];
   }
@@ -307,6 +308,24 @@ void OpaqueRectSimd(const OpaqueRect& r) {
       }
     }
   }
+}
+
+template <bool kReversed>
+HWY_INLINE int FrontBlockOfOrder(const FrontBlock& b, FrontPixel* out) {
+  switch (b.table->samples) {
+    case 4:
+      return FrontBlockImpl<kReversed, 4>(b, out);
+    case 8:
+      return FrontBlockImpl<kReversed, 8>(b, out);
+    case 16:
+      return FrontBlockImpl<kReversed, 16>(b, out);
+    default:
+      return FrontBlockImpl<kReversed, 0>(b, out);
+  }
+}
+
+int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
+  return b.reversed ? FrontBlockOfOrder<true>(b, out) : FrontBlockOfOrder<false>(b, out);
 }
 
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
