@@ -222,17 +222,21 @@ class PixelResolver {
       }
       return glm::vec4(sum / static_cast<double>(n));
     }
-    int class_of[kMaxFragmentSamples];
+    glm::dvec4 sum(0.0);
+    if (count == 1) {  // every sample alike (the oracle's n additions of one value)
+      const glm::dvec4 v(classes_[0].r, classes_[0].g, classes_[0].b, 1.0 - classes_[0].t);
+      for (int i = 0; i < n; ++i) sum += v;
+      return glm::vec4(sum / static_cast<double>(n));
+    }
+    glm::dvec4 sample[kMaxFragmentSamples];  // each sample's value, in sample order
     for (int k = 0; k < count; ++k) {
-      for (std::uint64_t bits = classes_[k].mask; bits != 0; bits &= bits - 1) {
-        class_of[std::countr_zero(bits)] = k;
+      const SampleClass& s = classes_[k];
+      const glm::dvec4 v(s.r, s.g, s.b, 1.0 - s.t);
+      for (std::uint64_t bits = s.mask; bits != 0; bits &= bits - 1) {
+        sample[std::countr_zero(bits)] = v;
       }
     }
-    glm::dvec4 sum(0.0);
-    for (int i = 0; i < n; ++i) {
-      const SampleClass& s = classes_[class_of[i]];
-      sum += glm::dvec4(s.r, s.g, s.b, 1.0 - s.t);
-    }
+    for (int i = 0; i < n; ++i) sum += sample[i];
     return glm::vec4(sum / static_cast<double>(n));
   }
 

@@ -92,7 +92,9 @@ glm::dvec3 Unit(const glm::dvec3& v) {
 glm::dvec3 Illuminate(const LightRig& rig, const Reflectance& m, const glm::dvec3& p,
                       const glm::dvec3& n) {
   glm::dvec3 diffuse(0.0), specular(0.0);
-  const glm::dvec3 v = Unit(rig.eye - p);
+  // The direction to the eye only enters the specular term: without one
+  // (ks = 0, the default) its square root and divisions are skipped.
+  const glm::dvec3 v = m.ks == 0.0 ? glm::dvec3(0.0) : Unit(rig.eye - p);
   for (const WorldLight& light : rig.lights) {
     const glm::dvec3 l = light.point ? Unit(light.vector - p) : light.vector;
     const double n_dot_l = glm::dot(n, l);

@@ -16,15 +16,16 @@
 
 namespace tessera::shade::detail {
 
-/// A triangle as the shading models need it, in world space: corners, unit
-/// vertex normals and face normal turned to the side the eye sees, and the
-/// colours that do not depend on the sample (flat: colour[0]; Gouraud: one
-/// per vertex).
+/// A triangle as the shading models need it, in world space: the colours
+/// that do not depend on the sample (flat: colour[0]; Gouraud: one per
+/// vertex), corners, unit vertex normals and face normal turned to the side
+/// the eye sees. The colours come first, so that a flat lookup reads the
+/// cache line of its key (TriangleCache) and no other.
 struct ShadedTriangle {
+  glm::dvec3 colour[3];
   glm::dvec3 p[3];
   glm::dvec3 n[3];
   glm::dvec3 face{0.0};
-  glm::dvec3 colour[3];
 };
 
 /// Per-instance state fixed for the frame: its mesh, the vertex normals to
