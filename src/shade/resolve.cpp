@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "shade/detail/resolve.h"
@@ -264,7 +265,8 @@ void ResolveFrame(const FragmentBuffer& buffer, const detail::ShadingFrame& fram
     ResolveTile(buffer, resolver, all, image);
     return;
   }
-  tbb::enumerable_thread_specific<PixelResolver> resolvers(buffer, frame);
+  // By reference: enumerable_thread_specific keeps copies of its arguments.
+  tbb::enumerable_thread_specific<PixelResolver> resolvers(std::cref(buffer), std::cref(frame));
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(

@@ -5,6 +5,7 @@
 // transparent black, into premultiplied linear RGBA.
 #include "shade/shade.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -97,7 +98,9 @@ Image ShadeFrame(const VisibilityBuffer& buffer, const detail::ShadingFrame& fra
     ShadeTile(buffer, shader, all, image);
     return image;
   }
-  tbb::enumerable_thread_specific<detail::SurfaceShader> shaders(frame);
+  // By reference: enumerable_thread_specific keeps copies of its arguments
+  // (the frame holds the computed vertex normals of every mesh).
+  tbb::enumerable_thread_specific<detail::SurfaceShader> shaders(std::cref(frame));
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(
