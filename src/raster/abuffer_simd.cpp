@@ -256,60 +256,6 @@ HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
   return n;
 }
 
-// MaskRow's kernel and DepthTestSimd fused over a rectangle: the int64
-// coverage lanes and the double depth lanes are as many, so one lane group
-// of samples goes from its mask straight to its depth test, and a triangle
-// of a few pixels costs one call instead of one per row and per pixel.
-void OpaqueRectSimd(const OpaqueRect& r) {
-  const DI di;
-  const DF df;
-  const DU du;
-  const std::size_t lanes = hn::Lanes(di);
-  const RasterTriangle& t = *r.triangle;
-  const std::size_t samples = static_cast<std::size_t>(r.offsets->samples);
-  const int bits = r.subpixel_bits;
-  std::int64_t step[3];
-  for (int e = 0; e < 3; ++e) step[e] = -t.edges[e].dy * (std::int64_t{1} << bits);
-  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
-  const auto id = hn::Set(du, r.id);
-  for (int py = r.y0; py <= r.y1; ++py) {
-    std::int64_t at[3];
-    for (int e = 0; e < 3; ++e) {
-      at[e] = EvaluateEdge(t.edges[e], std::int64_t{r.x0} << bits, std::int64_t{py} << bits);
-    }
-    float* depth = r.depth + static_cast<std::size_t>(py - r.y0) * r.row_stride;
-    std::uint32_t* owner = r.owner + static_cast<std::size_t>(py - r.y0) * r.row_stride;
-    for (int px = r.x0; px <= r.x1; ++px, depth += samples, owner += samples) {
-      const auto v0 = hn::Set(di, at[0]);
-      const auto v1 = hn::Set(di, at[1]);
-      const auto v2 = hn::Set(di, at[2]);
-      for (int e = 0; e < 3; ++e) at[e] += step[e];
-      const DepthPixel p{&t.depth, r.offsets, px, py, 0, r.reversed, r.id};
-      for (std::size_t k = 0; k < samples; k += lanes) {
-        auto m = hn::FirstN(di, samples - k);
-        if (!r.full) {
-          const MaskTable& table = *r.table;
-          m = hn::And(m, hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one));
-          m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
-          m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
-          if (hn::AllFalse(di, m)) continue;
-        }
-        // At most 8 lanes: one byte holds the mask.
-        std::uint8_t packed[8] = {};
-        hn::StoreMaskBits(di, m, packed);
-        const auto covered = hn::LoadMaskBits(df, packed);
-        const auto d = LaneDepths(p, k);
-        const auto stored = hn::LoadU(df, depth + k);
-        const auto closer = r.reversed ? hn::Gt(d, stored) : hn::Lt(d, stored);
-        const auto pass = hn::And(covered, closer);
-        hn::StoreU(hn::IfThenElse(pass, d, stored), df, depth + k);
-        hn::StoreU(hn::IfThenElse(hn::RebindMask(du, pass), id, hn::LoadU(du, owner + k)), du,
-                   owner + k);
-      }
-    }
-  }
-}
-
 template <bool kReversed>
 HWY_INLINE int FrontBlockOfOrder(const FrontBlock& b, FrontPixel* out) {
   switch (b.table->samples) {
@@ -326,6 +272,111 @@ HWY_INLINE int FrontBlockOfOrder(const FrontBlock& b, FrontPixel* out) {
 
 int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
   return b.reversed ? FrontBlockOfOrder<true>(b, out) : FrontBlockOfOrder<false>(b, out);
+}
+
+// MaskRow's kernel and DepthTestSimd fused over a rectangle: the int64
+// coverage lanes and the double depth lanes are as many, so one lane group
+// of samples goes from its mask straight to its depth test, and a triangle
+// of a few pixels costs one call instead of one per row and per pixel.
+// FillMaskTable's table comes from double lanes: its terms dx·oy and dy·ox
+// are below 2^47 in magnitude (MaskTable) and their sum with the bias below
+// 2^49, all exact in a double, so the conversion back gives the same int64.
+// The edge values step exactly (int64) from pixel to pixel and row to row,
+// and the plane's y term is computed once per row.
+template <bool kReversed>
+void OpaqueRectOrdered(const OpaqueRect& r) {
+  const DI di;
+  const DD dd;
+  const DF df;
+  const DU du;
+  const std::size_t lanes = hn::Lanes(di);
+  const RasterTriangle& t = *r.triangle;
+  const SampleOffsets& offsets = *r.offsets;
+  const DepthPlane& plane = t.depth;
+  const std::size_t samples = static_cast<std::size_t>(offsets.samples);
+  const int bits = r.subpixel_bits;
+  alignas(64) std::int64_t table[3][MaskTable::kPadded];
+  if (!r.full) {
+    const auto to_fixed = hn::Set(dd, std::ldexp(1.0, bits));  // pixels to sub-pixel units, exact
+    for (std::size_t k = 0; k < samples; k += lanes) {
+      const auto ox = hn::Mul(hn::LoadU(dd, offsets.x.data() + k), to_fixed);
+      const auto oy = hn::Mul(hn::LoadU(dd, offsets.y.data() + k), to_fixed);
+      for (int e = 0; e < 3; ++e) {
+        const Edge& edge = t.edges[e];
+        const auto dx = hn::Set(dd, static_cast<double>(edge.dx));
+        const auto dy = hn::Set(dd, static_cast<double>(edge.dy));
+        const auto bias = hn::Set(dd, static_cast<double>(edge.bias));
+        const auto offset = hn::Add(hn::Sub(hn::Mul(dx, oy), hn::Mul(dy, ox)), bias);
+        hn::Store(hn::ConvertTo(di, offset), di, table[e] + k);
+      }
+    }
+  }
+  std::int64_t row_at[3], step_x[3], step_y[3];
+  for (int e = 0; e < 3; ++e) {
+    row_at[e] = EvaluateEdge(t.edges[e], std::int64_t{r.x0} << bits, std::int64_t{r.y0} << bits);
+    step_x[e] = -t.edges[e].dy * (std::int64_t{1} << bits);  // one pixel to the right
+    step_y[e] = t.edges[e].dx * (std::int64_t{1} << bits);   // one pixel down
+  }
+  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
+  const auto id = hn::Set(du, r.id);
+  const auto x0 = hn::Set(dd, plane.x0), ddx = hn::Set(dd, plane.ddx), d0 = hn::Set(dd, plane.d0);
+  const auto y0 = hn::Set(dd, plane.y0), ddy = hn::Set(dd, plane.ddy);
+  const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
+  alignas(64) double gy[MaskTable::kPadded];
+  for (int py = r.y0; py <= r.y1; ++py) {
+    // LaneDepths' (y - y0)·ddy of the row's samples.
+    const auto vy = hn::Set(dd, static_cast<double>(py));
+    for (std::size_t k = 0; k < samples; k += lanes) {
+      hn::Store(hn::Mul(hn::Sub(hn::Add(vy, hn::LoadU(dd, offsets.y.data() + k)), y0), ddy), dd,
+                gy + k);
+    }
+    std::int64_t at[3] = {row_at[0], row_at[1], row_at[2]};
+    for (int e = 0; e < 3; ++e) row_at[e] += step_y[e];
+    float* depth = r.depth + static_cast<std::size_t>(py - r.y0) * r.row_stride;
+    std::uint32_t* owner = r.owner + static_cast<std::size_t>(py - r.y0) * r.row_stride;
+    for (int px = r.x0; px <= r.x1; ++px, depth += samples, owner += samples) {
+      const auto v0 = hn::Set(di, at[0]);
+      const auto v1 = hn::Set(di, at[1]);
+      const auto v2 = hn::Set(di, at[2]);
+      for (int e = 0; e < 3; ++e) at[e] += step_x[e];
+      const auto vx = hn::Set(dd, static_cast<double>(px));
+      for (std::size_t k = 0; k < samples; k += lanes) {
+        auto m = hn::FirstN(di, samples - k);
+        if (!r.full) {
+          m = hn::And(m, hn::Gt(hn::Add(v0, hn::Load(di, table[0] + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v1, hn::Load(di, table[1] + k)), minus_one));
+          m = hn::And(m, hn::Gt(hn::Add(v2, hn::Load(di, table[2] + k)), minus_one));
+        }
+        // No branch on an empty lane group: whether a pixel-sized
+        // triangle covers one is a coin toss for the branch predictor, and
+        // the blends below store an uncovered group back unchanged.
+        // At most 8 lanes: one byte holds the mask.
+        std::uint8_t packed[8] = {};
+        hn::StoreMaskBits(di, m, packed);
+        const auto covered = hn::LoadMaskBits(df, packed);
+        // LaneDepths' operations in its order, with the row's y term.
+        const auto gx = hn::Mul(hn::Sub(hn::Add(vx, hn::LoadU(dd, offsets.x.data() + k)), x0), ddx);
+        auto plane_d = hn::Add(d0, hn::Add(gx, hn::Load(dd, gy + k)));
+        plane_d = hn::IfThenElse(hn::Lt(plane_d, zero), zero,
+                                 hn::IfThenElse(hn::Lt(one, plane_d), one, plane_d));
+        const auto d = hn::DemoteTo(df, plane_d);
+        const auto stored = hn::LoadU(df, depth + k);
+        const auto closer = kReversed ? hn::Gt(d, stored) : hn::Lt(d, stored);
+        const auto pass = hn::And(covered, closer);
+        hn::StoreU(hn::IfThenElse(pass, d, stored), df, depth + k);
+        hn::StoreU(hn::IfThenElse(hn::RebindMask(du, pass), id, hn::LoadU(du, owner + k)), du,
+                   owner + k);
+      }
+    }
+  }
+}
+
+void OpaqueRectSimd(const OpaqueRect& r) {
+  if (r.reversed) {
+    OpaqueRectOrdered<true>(r);
+  } else {
+    OpaqueRectOrdered<false>(r);
+  }
 }
 
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }

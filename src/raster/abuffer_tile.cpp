@@ -27,6 +27,17 @@ namespace tessera::raster::detail {
 
 namespace {
 
+// BaryAt's two barycentrics that a fragment keeps, into f.b1 and f.b2:
+// PerspectiveBary's operations for them, without the third division.
+void StoreBary(const RasterTriangle& t, const SamplePoint& at, Fragment& f) {
+  const double q0 = static_cast<double>(EvaluateEdge(t.edges[0], at.x, at.y)) * t.inv_w[0];
+  const double q1 = static_cast<double>(EvaluateEdge(t.edges[1], at.x, at.y)) * t.inv_w[1];
+  const double q2 = static_cast<double>(EvaluateEdge(t.edges[2], at.x, at.y)) * t.inv_w[2];
+  const double den = (q0 + q1) + q2;
+  f.b1 = static_cast<float>(((q0 * t.bary[0].y + q1 * t.bary[1].y) + q2 * t.bary[2].y) / den);
+  f.b2 = static_cast<float>(((q0 * t.bary[0].z + q1 * t.bary[1].z) + q2 * t.bary[2].z) / den);
+}
+
 // The fast run of one sub-tile: ABufferRun's phases with triangles outside
 // the sub-tile skipped, transparent fragments appended in arrival order (the
 // SIMD front test where it decides every sample) and each list settled
@@ -59,10 +70,8 @@ class FastRun : public ABufferRun {
     }
     const PixelRect box{std::max(t.px_min, area_.x0), std::min(t.px_max, area_.x1),
                         std::max(t.py_min, area_.y0), std::min(t.py_max, area_.y1)};
-    FillMaskTable(t, sc_, s_.table);
     OpaqueRect rect;
     rect.triangle = &t;
-    rect.table = &s_.table;
     rect.offsets = c_.offsets;
     rect.subpixel_bits = sc_.subpixel_bits;
     rect.reversed = reversed_;
@@ -173,9 +182,7 @@ class FastRun : public ABufferRun {
         if (Closer(sc_.format, d, f.depth)) f.depth = d;
         if (Closer(sc_.format, f.depth_far, d)) f.depth_far = d;
       }
-      const glm::dvec3 b = BaryAt(*tri.triangle, PointOf(sc_, px, py, first));
-      f.b1 = static_cast<float>(b.y);
-      f.b2 = static_cast<float>(b.z);
+      StoreBary(*tri.triangle, PointOf(sc_, px, py, first), f);
       InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
     }
     if (c_.opaque != nullptr) WriteOpaque(px, py, base);
@@ -271,11 +278,24 @@ void ClearSamples(const ABufferContext& context, const TileRect& area, ABufferSc
 // How many triangles ahead of the one running the opaque phase prefetches.
 constexpr std::size_t kPrefetchAhead = 4;
 
+// Asks for all of a set-up triangle's cache lines (set-up triangles lie
+// wherever their chunk put them, so each is a miss): phase 1 reads its edges
+// and depth plane, phase 3 its 1/w and barycentrics, after the sub-tile's
+// other triangles (a few hundred of them, which stay in L2 meanwhile).
+void PrefetchTriangle(const RasterTriangle* t) {
+  const auto* bytes = reinterpret_cast<const char*>(t);
+  for (std::size_t at = 0; at < sizeof(RasterTriangle); at += 64) __builtin_prefetch(bytes + at);
+  __builtin_prefetch(bytes + sizeof(RasterTriangle) - 1);
+}
+
 // The tile's triangles by the sub-tiles their boxes touch (columns × rows of
 // kABufferSubTilePx, row-major): lists [0, parts) hold the opaque ones,
 // [parts, 2 parts) the transparent ones, each in submission order. One read
 // of each triangle's box per tile (most often a cache miss), not one per
 // sub-tile.
+// How many triangles ahead SortIntoSubTiles prefetches the box of.
+constexpr std::uint32_t kSortAhead = 8;
+
 void SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
                       int columns, int rows, std::vector<std::vector<std::uint32_t>>& lists) {
   constexpr int kSub = kABufferSubTilePx;
@@ -283,6 +303,9 @@ void SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileR
   if (lists.size() < 2 * parts) lists.resize(2 * parts);
   for (std::vector<std::uint32_t>& list : lists) list.clear();
   for (std::uint32_t i = 0; i < triangles.size(); ++i) {
+    if (i + kSortAhead < triangles.size()) {
+      __builtin_prefetch(&triangles[i + kSortAhead].triangle->px_min);
+    }
     const RasterTriangle& t = *triangles[i].triangle;
     const int x0 = std::max(t.px_min, tile.x0), x1 = std::min(t.px_max, tile.x1);
     const int y0 = std::max(t.py_min, tile.y0), y1 = std::min(t.py_max, tile.y1);
@@ -386,14 +409,8 @@ void RasterizeABufferTile(const ABufferContext& context,
       const std::size_t part = static_cast<std::size_t>(row) * columns + column;
       const std::vector<std::uint32_t>& opaque = scratch.sub_tile_triangles[part];
       for (std::size_t k = 0; k < opaque.size(); ++k) {
-        // The next triangles' edges and depth plane on their way into the
-        // cache (set-up triangles lie wherever their chunk put them).
         if (k + kPrefetchAhead < opaque.size()) {
-          const auto* next =
-              reinterpret_cast<const char*>(triangles[opaque[k + kPrefetchAhead]].triangle);
-          __builtin_prefetch(next);
-          __builtin_prefetch(next + 64);
-          __builtin_prefetch(next + 128);
+          PrefetchTriangle(triangles[opaque[k + kPrefetchAhead]].triangle);
         }
         run.Opaque(opaque[k]);
       }

@@ -247,82 +247,94 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryTarget) {
 TEST(ABufferFast, OpaqueRectEqualsTheScalarReferenceOnEveryTarget) {
   std::mt19937_64 rng(29);
   std::uniform_int_distribution<std::int64_t> coord(-600, 3000);  // 8-bit grid: ~14 px
+  // Edges as long as the fixed-point range allows (|dx|, |dy| < 2^31).
+  std::uniform_int_distribution<std::int64_t> far(-(std::int64_t{1} << 30),
+                                                  (std::int64_t{1} << 30) - 1);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   constexpr std::size_t kPad = detail::kDepthLanePad;
   for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
-    for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
-      std::vector<std::int64_t> xs, ys;
-      const SamplePattern pattern = *SamplePattern::Standard(n);
-      for (const glm::dvec2& o : pattern.offsets) {
-        xs.push_back(detail::OffsetToFixed(o.x, 8));
-        ys.push_back(detail::OffsetToFixed(o.y, 8));
-      }
-      detail::SampleContext context;
-      context.format = format;
-      context.sample_x = &xs;
-      context.sample_y = &ys;
-      detail::SampleOffsets offsets;
-      detail::FillSampleOffsets(context, offsets);
-      for (const std::int64_t target : detail::AvailableTargets()) {
-        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
-        for (int trial = 0; trial < 60; ++trial) {
-          std::array<detail::FixedPoint, 3> v;
-          for (auto& p : v) p = {coord(rng), coord(rng)};
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
-          detail::RasterTriangle t;
-          t.edges = detail::MakeTriangleEdges(v);
-          // Planes past [0, 1] clamp to 0 or 1; flat ones tie with themselves.
-          t.depth = {u(rng) * 10, u(rng) * 10, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
-                     (trial % 5 == 0) ? 0.0 : 0.05 * u(rng)};
-          detail::MaskTable table;
-          detail::FillMaskTable(t, context, table);
-          detail::OpaqueRect rect;
-          rect.triangle = &t;
-          rect.table = &table;
-          rect.offsets = &offsets;
-          rect.x0 = -3 + static_cast<int>(rng() % 6);
-          rect.x1 = rect.x0 + static_cast<int>(rng() % 12);
-          rect.y0 = -3 + static_cast<int>(rng() % 6);
-          rect.y1 = rect.y0 + static_cast<int>(rng() % 12);
-          rect.full = trial % 7 == 0;
-          rect.reversed = format == DepthFormat::kF32Reversed;
-          rect.id = static_cast<std::uint32_t>(trial);
-          // Rows farther apart than the rectangle is wide: the stride counts.
-          const int width = rect.x1 - rect.x0 + 1, height = rect.y1 - rect.y0 + 1;
-          rect.row_stride = static_cast<std::size_t>(width + 2) * n;
-          const std::size_t size = rect.row_stride * height + kPad;
-          // Stored depths: random, the clear value or the triangle's own
-          // depth at the sample (a tie, which keeps the stored owner).
-          std::vector<float> own(size, ClearDepth(format));
-          std::vector<std::uint32_t> own_owner(size, kNoHit);
-          detail::OpaqueRect first = rect;
-          first.full = true;
-          first.depth = own.data();
-          first.owner = own_owner.data();
-          detail::OpaqueRectReference(t, context, first);
-          std::vector<float> depth(size);
-          std::vector<std::uint32_t> owner(size);
-          for (std::size_t k = 0; k < size; ++k) {
-            const std::uint64_t pick = rng() % 4;
-            depth[k] = pick == 0   ? own[k]
-                       : pick == 1 ? ClearDepth(format)
-                                   : static_cast<float>(0.5 + 0.6 * u(rng));
-            owner[k] = static_cast<std::uint32_t>(rng() % 1000);
-          }
-          std::vector<float> simd_depth = depth;
-          std::vector<std::uint32_t> simd_owner = owner;
-          rect.depth = simd_depth.data();
-          rect.owner = simd_owner.data();
-          kernel.opaque_rect(rect);
-          rect.depth = depth.data();
-          rect.owner = owner.data();
-          detail::OpaqueRectReference(t, context, rect);
-          for (std::size_t k = 0; k < size; ++k) {
-            ASSERT_EQ(std::bit_cast<std::uint32_t>(simd_depth[k]),
-                      std::bit_cast<std::uint32_t>(depth[k]))
-                << "target " << target << " n=" << n << " trial " << trial << " at " << k;
-            ASSERT_EQ(simd_owner[k], owner[k]) << "target " << target << " n=" << n;
+    for (const int bits : {4, 8, 16}) {
+      // A coordinate on the 8-bit grid moved to this one.
+      const auto scaled = [&](std::int64_t c) {
+        return bits >= 8 ? c * (std::int64_t{1} << (bits - 8))
+                         : c / (std::int64_t{1} << (8 - bits));
+      };
+      for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
+        std::vector<std::int64_t> xs, ys;
+        const SamplePattern pattern = *SamplePattern::Standard(n);
+        for (const glm::dvec2& o : pattern.offsets) {
+          xs.push_back(detail::OffsetToFixed(o.x, bits));
+          ys.push_back(detail::OffsetToFixed(o.y, bits));
+        }
+        detail::SampleContext context;
+        context.format = format;
+        context.subpixel_bits = bits;
+        context.sample_x = &xs;
+        context.sample_y = &ys;
+        detail::SampleOffsets offsets;
+        detail::FillSampleOffsets(context, offsets);
+        for (const std::int64_t target : detail::AvailableTargets()) {
+          const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+          for (int trial = 0; trial < 60; ++trial) {
+            std::array<detail::FixedPoint, 3> v;
+            for (auto& p : v) {
+              p = trial % 10 == 9 ? detail::FixedPoint{far(rng), far(rng)}
+                                  : detail::FixedPoint{scaled(coord(rng)), scaled(coord(rng))};
+            }
+            if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
+            if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+            detail::RasterTriangle t;
+            t.edges = detail::MakeTriangleEdges(v);
+            // Planes past [0, 1] clamp to 0 or 1; flat ones tie with themselves.
+            t.depth = {u(rng) * 10, u(rng) * 10, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
+                       (trial % 5 == 0) ? 0.0 : 0.05 * u(rng)};
+            detail::OpaqueRect rect;
+            rect.triangle = &t;
+            rect.offsets = &offsets;
+            rect.subpixel_bits = bits;
+            rect.x0 = -3 + static_cast<int>(rng() % 6);
+            rect.x1 = rect.x0 + static_cast<int>(rng() % 12);
+            rect.y0 = -3 + static_cast<int>(rng() % 6);
+            rect.y1 = rect.y0 + static_cast<int>(rng() % 12);
+            rect.full = trial % 7 == 0;
+            rect.reversed = format == DepthFormat::kF32Reversed;
+            rect.id = static_cast<std::uint32_t>(trial);
+            // Rows farther apart than the rectangle is wide: the stride counts.
+            const int width = rect.x1 - rect.x0 + 1, height = rect.y1 - rect.y0 + 1;
+            rect.row_stride = static_cast<std::size_t>(width + 2) * n;
+            const std::size_t size = rect.row_stride * height + kPad;
+            // Stored depths: random, the clear value or the triangle's own
+            // depth at the sample (a tie, which keeps the stored owner).
+            std::vector<float> own(size, ClearDepth(format));
+            std::vector<std::uint32_t> own_owner(size, kNoHit);
+            detail::OpaqueRect first = rect;
+            first.full = true;
+            first.depth = own.data();
+            first.owner = own_owner.data();
+            detail::OpaqueRectReference(t, context, first);
+            std::vector<float> depth(size);
+            std::vector<std::uint32_t> owner(size);
+            for (std::size_t k = 0; k < size; ++k) {
+              const std::uint64_t pick = rng() % 4;
+              depth[k] = pick == 0   ? own[k]
+                         : pick == 1 ? ClearDepth(format)
+                                     : static_cast<float>(0.5 + 0.6 * u(rng));
+              owner[k] = static_cast<std::uint32_t>(rng() % 1000);
+            }
+            std::vector<float> simd_depth = depth;
+            std::vector<std::uint32_t> simd_owner = owner;
+            rect.depth = simd_depth.data();
+            rect.owner = simd_owner.data();
+            kernel.opaque_rect(rect);
+            rect.depth = depth.data();
+            rect.owner = owner.data();
+            detail::OpaqueRectReference(t, context, rect);
+            for (std::size_t k = 0; k < size; ++k) {
+              ASSERT_EQ(std::bit_cast<std::uint32_t>(simd_depth[k]),
+                        std::bit_cast<std::uint32_t>(depth[k]))
+                  << "target " << target << " n=" << n << " trial " << trial << " at " << k;
+              ASSERT_EQ(simd_owner[k], owner[k]) << "target " << target << " n=" << n;
+            }
           }
         }
       }

@@ -142,14 +142,14 @@ using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
 
 /// The opaque phase of the fast tile path for one triangle over a rectangle
 /// of pixels, in one call (an f32 depth format): per pixel, row-major, the
-/// coverage mask of MaskRow's kernel (or every sample when `full`) and the
-/// depth test of DepthTestFn over it. depth and owner point at pixel
+/// coverage mask of MaskRow's kernel (or every sample when `full`; the
+/// kernel makes FillMaskTable's table itself) and the depth test of
+/// DepthTestFn over it. depth and owner point at pixel
 /// (x0, y0)'s first sample; a pixel's samples follow one another and rows
 /// are `row_stride` samples apart. What CoverageMaskReference per pixel and
 /// DepthTestReference over its mask give, bit for bit.
 struct OpaqueRect {
   const RasterTriangle* triangle = nullptr;
-  const MaskTable* table = nullptr;  ///< FillMaskTable's (read unless `full`)
   const SampleOffsets* offsets = nullptr;
   int subpixel_bits = 8;
   int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
@@ -180,7 +180,7 @@ void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context
                            const DepthPixel& pixel, const float* opaque, FrontSamples& out);
 /// FrontBlockFn by CoverageMaskReference and FrontSamplesReference per pixel.
 int FrontBlockReference(const SampleContext& context, const FrontBlock& block, FrontPixel* out);
-/// OpaqueRectFn's reference (rect.table, offsets and reversed unused).
+/// OpaqueRectFn's reference (rect.offsets and rect.reversed unused).
 void OpaqueRectReference(const RasterTriangle& t, const SampleContext& context,
                          const OpaqueRect& rect);
 
