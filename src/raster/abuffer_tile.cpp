@@ -17,7 +17,9 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -108,6 +110,7 @@ class FastRun : public ABufferRun {
     }
     const int x0 = std::max(t.px_min, area_.x0), x1 = std::min(t.px_max, area_.x1);
     const int y0 = std::max(t.py_min, area_.y0), y1 = std::min(t.py_max, area_.y1);
+    if (BehindOpaque(t, PixelRect{x0, x1, y0, y1})) return;
     FillMaskTable(t, sc_, s_.table);
     FrontBlock block;
     block.triangle = &t;
@@ -117,9 +120,9 @@ class FastRun : public ABufferRun {
     block.full_mask = c_.full_mask;
     block.subpixel_bits = sc_.subpixel_bits;
     block.reversed = reversed_;
-    if (x1 - x0 < kBlockPx && y1 - y0 < kBlockPx) {
-      // A small triangle (glass's are a few pixels): its box in one call,
-      // where the block descent would classify and run up to four blocks.
+    if ((x1 - x0 + 1) * (y1 - y0 + 1) <= kFrontBlockPixels) {
+      // A small triangle (glass's cover tens of pixels): its box in one
+      // call, where the block descent would classify and run up to four.
       RunBlock(i, block, x0, x1, y0, y1, counts);
       return;
     }
@@ -189,6 +192,54 @@ class FastRun : public ABufferRun {
   }
 
  private:
+  // Whether every sample of `box` (inside the area) holds an opaque depth
+  // strictly closer than any depth triangle t can have there: then no
+  // sample is in front and the triangle adds nothing. The bound is the
+  // block test's (NearestBlockDepth: the plane's extremes over the samples'
+  // box, less a margin for the per-sample rounding); the opaque side is the
+  // farthest opaque depth per 8x8 block of the area, computed once per
+  // sub-tile after phase 1. On glass the shells' far sides behind the
+  // opaque sphere end here.
+  bool BehindOpaque(const RasterTriangle& t, const PixelRect& box) {
+    if (!farthest_ready_) FarthestOpaquePerBlock();
+    const int bx0 = (box.x0 - area_.x0) / kBlockPx, bx1 = (box.x1 - area_.x0) / kBlockPx;
+    const int by0 = (box.y0 - area_.y0) / kBlockPx, by1 = (box.y1 - area_.y0) / kBlockPx;
+    float farthest = farthest_opaque_[by0 * kSubTileBlocks + bx0];
+    bool any_nan = false;
+    for (int by = by0; by <= by1; ++by) {
+      for (int bx = bx0; bx <= bx1; ++bx) {
+        const float f = farthest_opaque_[by * kSubTileBlocks + bx];
+        any_nan |= f != f;
+        if (Closer(sc_.format, farthest, f)) farthest = f;
+      }
+    }
+    if (any_nan) return false;
+    const float nearest = NearestBlockDepth(t, sc_.subpixel_bits, bounds_, box, sc_.format);
+    return Closer(sc_.format, farthest, nearest);
+  }
+
+  // farthest_opaque_ for every block of the area (NaN where a sample is).
+  void FarthestOpaquePerBlock() {
+    farthest_ready_ = true;
+    for (int by = 0; by * kBlockPx < area_.height(); ++by) {
+      for (int bx = 0; bx * kBlockPx < area_.width(); ++bx) {
+        const int px0 = area_.x0 + bx * kBlockPx, px1 = std::min(px0 + kBlockPx - 1, area_.x1);
+        const int py0 = area_.y0 + by * kBlockPx, py1 = std::min(py0 + kBlockPx - 1, area_.y1);
+        const std::size_t n = static_cast<std::size_t>(px1 - px0 + 1) * samples_;
+        float farthest = s_.depth[SampleBase(px0, py0)];
+        bool any_nan = false;
+        for (int py = py0; py <= py1; ++py) {
+          const float* row = s_.depth.data() + SampleBase(px0, py);
+          for (std::size_t k = 0; k < n; ++k) {
+            any_nan |= row[k] != row[k];
+            farthest = reversed_ ? std::min(farthest, row[k]) : std::max(farthest, row[k]);
+          }
+        }
+        farthest_opaque_[by * kSubTileBlocks + bx] = any_nan ? std::nanf("") : farthest;
+      }
+    }
+  }
+
   // The fused kernel over pixels [x0, x1] × [y0, y1] of transparent
   // triangle i, then a fragment per pixel with front samples: built in its
   // list slot when the kernel decided every sample, else by the scalar fold.
@@ -265,6 +316,10 @@ class FastRun : public ABufferRun {
   }
 
   SampleBounds bounds_;  // the pattern's extremes, for the block descent
+  static constexpr int kSubTileBlocks = kABufferSubTilePx / kBlockPx;  // per row
+  static_assert(kABufferSubTilePx % kBlockPx == 0, "sub-tiles are whole blocks");
+  bool farthest_ready_ = false;  // farthest_opaque_ computed (phase 1 is over)
+  std::array<float, kSubTileBlocks * kSubTileBlocks> farthest_opaque_{};
 };
 
 // The sub-tile's per-sample opaque depth and owner cleared.

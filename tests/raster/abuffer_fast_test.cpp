@@ -1,12 +1,13 @@
 // The A-buffer's fast tile path against its oracles, bit for bit: the SIMD
-// front test (detail/abuffer.h FrontSamples) and the fused block kernel
-// (FrontBlock) against their scalar references on every target; deferred insertion (AppendFragment, SettleList) against
-// InsertFragment on random fragment sequences; and whole frames of the fast
-// path (RasterizeABufferTile) against the simple one
-// (RasterizeABufferTileSimple) on random scenes with fixed seeds, for every
-// target, pattern, depth format, budget (overflow included) and tile size;
-// the fused opaque kernel (OpaqueRectFn) against its scalar reference, and
-// the fast opaque phase on scenes of pixel-sized triangles.
+// front test (detail/abuffer.h FrontSamples) and the fused transparent block
+// kernel (FrontBlock) against their scalar references on every target;
+// deferred insertion (AppendFragment, SettleList) against InsertFragment on
+// random fragment sequences; whole frames of the fast path
+// (RasterizeABufferTile) against the simple one (RasterizeABufferTileSimple)
+// on random scenes and on layers of pixel-sized triangles with fixed seeds,
+// for every target, pattern, depth format, budget (overflow included) and
+// tile size; the fused opaque kernel (OpaqueRectFn) against its scalar
+// reference, and the fast opaque phase on scenes of pixel-sized triangles.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -393,6 +394,93 @@ TEST(ABufferFast, DeferredInsertionEqualsSortedInsertion) {
           ASSERT_EQ(a[i].alpha, b[i].alpha);
           ASSERT_EQ(a[i].b1, b[i].b1);
           ASSERT_EQ(a[i].b2, b[i].b2);
+        }
+      }
+    }
+  }
+}
+
+// Glass in small: layers of pixel-sized triangles (jittered grids that share
+// their edges) in front of an opaque grid, two of them identical (equal
+// depths, told apart by the mesh id), one slanted, each with a triangle
+// across the near plane (clipped into fan pieces), and one behind the
+// opaque grid (hidden where the grid covers it).
+scene::Scene LayerScene(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  scene::Scene s = testing::MakeScene(83, 70, testing::Camera90());
+  constexpr int kCells = 40;
+  const double step = 5.0 / kCells;  // about 1.4 px at depth 3
+  for (int layer = 0; layer < 5; ++layer) {
+    if (layer == 3) rng.seed(seed);  // layer 2's grid again
+    const double z = layer == 0 ? -3.4 : layer == 1 ? -3.1 : layer == 4 ? -3.6 : -2.9;
+    const double slope = layer == 1 ? 0.15 : 0.0;
+    std::vector<glm::dvec3> grid;
+    for (int j = 0; j <= kCells; ++j) {
+      for (int i = 0; i <= kCells; ++i) {
+        const double x = -2.5 + i * step + 0.3 * step * u(rng);
+        const double y = -2.5 + j * step + 0.3 * step * u(rng);
+        grid.emplace_back(x, y, z + slope * x);
+      }
+    }
+    scene::Mesh m;
+    for (int j = 0; j < kCells; ++j) {
+      for (int i = 0; i < kCells; ++i) {
+        const auto at = [&](int di, int dj) { return grid[(j + dj) * (kCells + 1) + i + di]; };
+        testing::AddTriangle(m, at(0, 0), at(1, 0), at(1, 1));
+        testing::AddTriangle(m, at(0, 0), at(1, 1), at(0, 1));
+      }
+    }
+    if (layer > 0) {
+      testing::AddTriangle(m, glm::dvec3(-0.6, -0.5, -0.2), glm::dvec3(0.7, -0.4, -1.4),
+                           glm::dvec3(0.1, 0.6, -0.45 - 0.1 * layer));
+    }
+    testing::AddInstance(s, m, glm::dmat4(1.0));
+    s.instances.back().material.opacity = layer == 0 ? 1.0f : 0.3f;
+  }
+  return s;
+}
+
+TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnLayersOfPixelSizedTriangles) {
+  const std::vector<std::string> isas = testing::RunnableIsas();
+  ASSERT_FALSE(isas.empty());
+  int seed = 0;
+  for (const std::string& isa : isas) {
+    for (const int samples : {4, 16, 32}) {
+      for (const DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+        const scene::Scene s = LayerScene(200 + ++seed);
+        for (const int budget : {2, 32}) {
+          RenderOptions o;
+          o.method = Method::kABuffer;
+          o.samples = samples;
+          o.isa = isa;
+          o.depth = depth;
+          o.abuffer_budget = budget;
+          o.tile_px = seed % 2 == 0 ? 40 : 64;
+          o.threads = 2;
+          const SamplePattern pattern = *SamplePattern::Standard(samples);
+          FragmentBuffer fast, simple;
+          VisibilityBuffer fast_opaque, simple_opaque;
+          Stats fast_stats, simple_stats;
+          detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
+                                         detail::ABufferTilePath::kFast, fast_stats);
+          detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
+                                         detail::ABufferTilePath::kSimple, simple_stats);
+          const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
+                                   std::to_string(budget);
+          ExpectSameLists(fast, simple, what);
+          testing::ExpectSameVisibility(fast_opaque, simple_opaque);
+          for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled",
+                                  "abuffer.overflow_pixels"}) {
+            ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
+          }
+          // Every pixel sees the three layers; the clipped triangles and the
+          // grids' shared edges add more, which a budget of 2 merges.
+          EXPECT_GT(fast_stats.counts.at("triangles.clipped"), 0) << what;
+          EXPECT_GT(fast_stats.counts.at("abuffer.insertions"), 4 * 83 * 70) << what;
+          if (budget == 2) {
+            EXPECT_GT(fast_stats.counts.at("abuffer.merged"), 0) << what;
+          }
         }
       }
     }
