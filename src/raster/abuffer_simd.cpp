@@ -283,8 +283,8 @@ int FrontBlockSimd(const FrontBlock& b, FrontPixel* out) {
 // 2^49, all exact in a double, so the conversion back gives the same int64.
 // The edge values step exactly (int64) from pixel to pixel and row to row,
 // and the plane's y term is computed once per row.
-template <bool kReversed>
-void OpaqueRectOrdered(const OpaqueRect& r) {
+template <bool kReversed, int kSamples>
+HWY_INLINE void OpaqueRectImpl(const OpaqueRect& r) {
   const DI di;
   const DD dd;
   const DF df;
@@ -293,7 +293,8 @@ void OpaqueRectOrdered(const OpaqueRect& r) {
   const RasterTriangle& t = *r.triangle;
   const SampleOffsets& offsets = *r.offsets;
   const DepthPlane& plane = t.depth;
-  const std::size_t samples = static_cast<std::size_t>(offsets.samples);
+  const std::size_t samples = kSamples != 0 ? static_cast<std::size_t>(kSamples)
+                                            : static_cast<std::size_t>(offsets.samples);
   const int bits = r.subpixel_bits;
   alignas(64) std::int64_t table[3][MaskTable::kPadded];
   if (!r.full) {
@@ -371,11 +372,26 @@ void OpaqueRectOrdered(const OpaqueRect& r) {
   }
 }
 
+// The common patterns with their lane groups unrolled at compile time.
+template <bool kReversed>
+HWY_INLINE void OpaqueRectOfOrder(const OpaqueRect& r) {
+  switch (r.offsets->samples) {
+    case 4:
+      return OpaqueRectImpl<kReversed, 4>(r);
+    case 8:
+      return OpaqueRectImpl<kReversed, 8>(r);
+    case 16:
+      return OpaqueRectImpl<kReversed, 16>(r);
+    default:
+      return OpaqueRectImpl<kReversed, 0>(r);
+  }
+}
+
 void OpaqueRectSimd(const OpaqueRect& r) {
   if (r.reversed) {
-    OpaqueRectOrdered<true>(r);
+    OpaqueRectOfOrder<true>(r);
   } else {
-    OpaqueRectOrdered<false>(r);
+    OpaqueRectOfOrder<false>(r);
   }
 }
 
