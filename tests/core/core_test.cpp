@@ -5,6 +5,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "core/core.h"
 
@@ -107,7 +108,7 @@ TEST(Core, StatsMergeSumsCountsAndTimes) {
 
 std::filesystem::path TempDir() {
   const auto dir = std::filesystem::temp_directory_path() /
-                   ("tessera-core-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+                   ("tessera-core-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return dir;
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "scene/scene.h"
 #include "shade/shade.h"
@@ -241,7 +242,8 @@ TEST(Shade, MalformedNormalsAndBarycentricsAreErrors) {
 }
 
 TEST(Shade, SceneFileAcceptsExactlyTheShadingNames) {
-  const auto path = std::filesystem::temp_directory_path() / "tessera_shade_names.json";
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("tessera_shade_names_" + std::to_string(::getpid()) + ".json");
   for (const char* name : {"none", "ambient", "flat", "gouraud", "phong", "toon"}) {
     {
       std::ofstream out(path);

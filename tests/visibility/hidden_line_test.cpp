@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <unistd.h>
 
 #include "visibility/method_check.h"
 #include "visibility/visibility.h"
@@ -364,7 +365,7 @@ TEST(HiddenLine, EdgeImageAndSvgAreDeterministic) {
   EXPECT_GT(covered, 100);
   const auto dir =
       std::filesystem::temp_directory_path() /
-      ("tessera_hidden_line_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+      ("tessera_hidden_line_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto read = [](const std::filesystem::path& p) {
     std::ifstream in(p, std::ios::binary);
