@@ -65,7 +65,11 @@ ShadingFrame MakeShadingFrame(const scene::Scene& scene, const ShadeOptions& opt
 /// depend on the table (nor on which thread owns it).
 class TriangleCache {
  public:
-  static constexpr int kBits = 10;  // 1024 entries of ~250 bytes per thread
+  // 4096 entries of ~250 bytes (1 MB) per thread: a 32×32 tile of an
+  // A-buffer frame shows up to ~1000 triangles (glass: ~7 layers), which
+  // 1024 entries kept colliding on; measured 8–10% less resolve CPU on glass
+  // and sphere_1m at 16 samples, 4% less Shade (docs/abuffer.md).
+  static constexpr int kBits = 12;
   TriangleCache() : entries_(std::size_t{1} << kBits) {}
   /// The slot for `key`; `hit` tells whether it already holds key's value.
   ShadedTriangle* Find(std::uint64_t key, bool& hit) {
