@@ -186,6 +186,13 @@ class FastRun : public ABufferRun {
         if (Closer(sc_.format, f.depth_far, d)) f.depth_far = d;
       }
       StoreBary(*tri.triangle, PointOf(sc_, px, py, first), f);
+      if (list.count == 0 && c_.budget >= 1) {
+        // InsertFragment into an empty list: the fragment alone, nothing to
+        // merge, sort, cull or overflow (an opaque scene's usual case).
+        ++counts.insertions;
+        list.slots[list.count++] = f;
+        continue;
+      }
       InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
     }
     if (c_.opaque != nullptr) WriteOpaque(px, py, base);
