@@ -244,6 +244,12 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     state.counters["bytes_per_pixel_worst"] = z_bytes / pixels;
   }
   state.counters["threads"] = static_cast<double>(frame.stats.counts["threads"]);
+  // The last frame's stages (a frame after the first: renderer and frame
+  // reused), for where the raster time goes.
+  for (const char* stage : {"setup", "bin", "tiles", "gather"}) {
+    const auto t = frame.stats.timings_ms.find(std::string("raster.") + stage);
+    if (t != frame.stats.timings_ms.end()) state.counters[std::string(stage) + "_ms"] = t->second;
+  }
   const ErrorCounters error = MeasureError(kind, s, samples, kx, ky, options.abuffer_budget);
   state.counters["coverage_error"] = error.coverage;
   state.counters["colour_rms"] = error.colour_rms;

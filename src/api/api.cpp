@@ -25,6 +25,7 @@ SamplePattern PatternOf(const RenderOptions& options) {
 struct Renderer::FrameMemory {
   std::mutex mutex;
   raster::TiledWorkspace tiled;
+  raster::ABufferWorkspace abuffer;
 };
 
 Renderer::Renderer(const RenderOptions& options)
@@ -60,11 +61,25 @@ void RenderTiled(const scene::Scene& scene, const RenderOptions& options,
   }
 }
 
+// The A-buffer frame likewise, into the frame's fragment buffer, whose
+// arrays a reused frame keeps.
+void RenderABuffer(const scene::Scene& scene, const RenderOptions& options,
+                   const SamplePattern& pattern, Frame& frame, std::mutex& mutex,
+                   raster::ABufferWorkspace& kept) {
+  FragmentBuffer& fragments = frame.fragments ? *frame.fragments : frame.fragments.emplace();
+  std::unique_lock<std::mutex> lock(mutex, std::try_to_lock);
+  if (lock.owns_lock()) {
+    raster::RasterizeABuffer(scene, options, pattern, {&fragments, nullptr}, frame.stats, kept);
+  } else {
+    raster::RasterizeABuffer(scene, options, pattern, {&fragments, nullptr}, frame.stats);
+  }
+}
+
 }  // namespace
 
 void Renderer::Render(const scene::Scene& scene, Frame& frame) const {
   frame.stats = Stats{};
-  frame.fragments.reset();
+  if (options_.method != Method::kABuffer) frame.fragments.reset();
   const SamplePattern pattern = PatternOf(options_);
   {
     ScopedTimer frame_timer(frame.stats, "frame");
@@ -78,8 +93,7 @@ void Renderer::Render(const scene::Scene& scene, Frame& frame) const {
         }
         break;
       case Method::kABuffer: {
-        FragmentBuffer& fragments = frame.fragments.emplace();
-        raster::RasterizeABuffer(scene, options_, pattern, {&fragments, nullptr}, frame.stats);
+        RenderABuffer(scene, options_, pattern, frame, memory_->mutex, memory_->abuffer);
         frame.visibility.width = scene.width;
         frame.visibility.height = scene.height;
         frame.visibility.pattern = pattern;

@@ -34,9 +34,10 @@ struct Frame {
 /// Renders scenes with fixed options: options.method chooses the visibility
 /// method (z-buffer engines in raster/, object-space methods in visibility/),
 /// options.samples the sample pattern. The renderer keeps the tiled engine's
-/// frame memory between frames; Render may be called from several threads
-/// at once: one call at a time uses the kept memory, a concurrent call uses
-/// memory of its own for that frame. Either way the frame is the same.
+/// and the A-buffer's frame memory between frames; Render may be called from
+/// several threads at once: one call at a time uses the kept memory, a
+/// concurrent call uses memory of its own for that frame. Either way the
+/// frame is the same.
 class Renderer {
  public:
   explicit Renderer(const RenderOptions& options);
@@ -51,8 +52,9 @@ class Renderer {
   /// loading), triangle counts by fate and the options used.
   Frame Render(const scene::Scene& scene) const;
   /// The same frame, rendered into `frame` (its previous contents are
-  /// replaced, the storage of its visibility buffer is kept when large
-  /// enough): a loop rendering frame after frame into one Frame allocates
+  /// replaced, the storage of its visibility buffer, or of its fragment
+  /// lists for the A-buffer, is kept when large enough): a loop rendering
+  /// frame after frame into one Frame allocates
   /// and faults in no per-sample memory after the first. If Render throws,
   /// `frame` holds no surface of the failed scene that a caller may rely on.
   void Render(const scene::Scene& scene, Frame& frame) const;

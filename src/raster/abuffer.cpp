@@ -1,11 +1,12 @@
 // The A-buffer's frame (raster.h RasterizeABuffer): the shared validation,
-// a parallel vertex stage, setup and binning of every triangle chunk (kept
-// for the whole frame, since a tile needs all its opaque triangles before
-// its transparent ones), then per band of tile rows one task per tile into
-// tile-resident fragment pools (abuffer_tile.cpp) and the band's lists
-// appended to the frame's in pixel order.
+// setup and binning of every triangle chunk (kept for the whole frame, since
+// a tile needs all its opaque triangles before its transparent ones; setup
+// transforms the vertices each chunk uses, as the tiled engine's does), then
+// per band of tile rows one task per tile into tile-resident fragment pools
+// (abuffer_tile.cpp) and the band's lists appended to the frame's in pixel
+// order. All of that memory lives in an ABufferWorkspace that a renderer
+// keeps between frames.
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -15,7 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
-#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,15 +34,18 @@ namespace {
 using namespace detail;  // NOLINT: this file composes the detail stages
 
 // Triangles per setup task and bin list. Larger than the tiled engine's
-// 4096: every set-up triangle is kept for the whole frame, so each chunk's
-// array is fresh memory, and a chunk of ~300 B × 32768 ≈ 10 MB spans whole
-// 2 MiB pages that can be backed by huge pages (AdviseHugePages). A frame of
-// 1M triangles still has ~30 chunks for the setup tasks.
+// 4096: every set-up triangle is kept for the whole frame, so a one-shot
+// frame's chunk arrays are fresh memory, and a chunk of ~300 B × 32768 ≈
+// 10 MB spans whole 2 MiB pages that can be backed by huge pages
+// (AdviseHugePages). A frame of 1M triangles still has ~30 chunks for the
+// setup tasks.
 constexpr std::size_t kChunkTriangles = 32768;
 
-// Reserves `n` elements of fresh memory, advised for huge pages.
+// Reserves room for `n` elements; memory it allocates is advised for huge
+// pages (kept memory was advised when it was allocated).
 template <typename T>
 void ReserveHuge(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
   v.reserve(n);
   AdviseHugePages(v.data(), v.capacity() * sizeof(T));
 }
@@ -49,12 +53,72 @@ void ReserveHuge(std::vector<T>& v, std::size_t n) {
 struct Chunk {
   std::uint32_t instance = 0;
   std::size_t begin = 0, end = 0;
+};
+
+// Per-chunk storage, kept by the workspace for every chunk of the largest
+// frame so far.
+struct ChunkState {
   SetupBatch batch;
   ChunkBins bins;
+  std::size_t box_pixels = 0;  // the pixels of its records' boxes, summed
   std::exception_ptr error;
 };
 
+// Per slot of the frame's task arena (this_task_arena::current_thread_index):
+// the tile scratch with the arena the thread's tile results live in until
+// their band is gathered, the tile's triangle list and the thread's CPU time.
+struct ThreadState {
+  ABufferScratch scratch;
+  std::vector<ABufferTriangle> list;
+  std::int64_t cpu_ns = 0;
+};
+
+}  // namespace
+
+// The frame memory a renderer keeps: every vector is cleared or assigned per
+// frame, keeping its capacity.
+struct ABufferWorkspace::State {
+  std::vector<Chunk> chunks;
+  std::vector<ChunkState> states;    // per chunk, chunks.size() of them in use
+  std::vector<ThreadState> threads;  // per arena slot
+  std::vector<ABufferTileResult> results;  // per tile
+  std::vector<const Fragment*> cursor;     // the gather's, per tile column
+  std::vector<std::size_t> cursor_pixel;
+};
+
+ABufferWorkspace::ABufferWorkspace() : state_(std::make_unique<State>()) {}
+ABufferWorkspace::~ABufferWorkspace() = default;
+ABufferWorkspace::ABufferWorkspace(ABufferWorkspace&&) noexcept = default;
+ABufferWorkspace& ABufferWorkspace::operator=(ABufferWorkspace&&) noexcept = default;
+
+std::size_t ABufferWorkspace::bytes() const {
+  const State& m = *state_;
+  std::size_t n = m.chunks.capacity() * sizeof(Chunk) +
+                  m.states.capacity() * sizeof(ChunkState) +
+                  m.threads.capacity() * sizeof(ThreadState) +
+                  m.results.capacity() * sizeof(ABufferTileResult);
+  for (const ChunkState& c : m.states) {
+    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
+         (c.bins.begin.capacity() + c.bins.refs.capacity()) * sizeof(std::uint32_t) +
+         c.bins.rects.capacity() * sizeof(TileSpan);
+  }
+  for (const ThreadState& t : m.threads) {
+    const ABufferScratch& s = t.scratch;
+    n += s.pool.capacity() * sizeof(Fragment) +
+         s.depth.capacity() * (sizeof(float) + sizeof(std::uint32_t)) +
+         s.lists.capacity() * sizeof(PixelList) + s.arena.bytes() +
+         t.list.capacity() * sizeof(ABufferTriangle);
+  }
+  for (const ABufferTileResult& r : m.results) {
+    n += r.counts.capacity() * sizeof(std::uint32_t) + r.approximated.capacity();
+  }
+  return n;
+}
+
+namespace {
+
 struct ABufferFrame {
+  ABufferWorkspace::State* memory = nullptr;
   const scene::Scene* scene = nullptr;
   const RenderOptions* options = nullptr;
   SetupContext setup;
@@ -62,8 +126,8 @@ struct ABufferFrame {
   TileGrid grid;
   std::vector<std::string> where;
   std::vector<const scene::Mesh*> meshes;
-  std::vector<float> alpha;  // per instance
-  std::vector<Chunk> chunks;
+  std::vector<glm::dmat4> mvp;  // per instance
+  std::vector<float> alpha;     // per instance
 };
 
 void Validate(const scene::Scene& scene, const RenderOptions& options, const SamplePattern& pattern,
@@ -88,9 +152,11 @@ void Validate(const scene::Scene& scene, const RenderOptions& options, const Sam
 
 void PlanChunks(ABufferFrame& f, Stats& stats) {
   const scene::Scene& scene = *f.scene;
+  const glm::dmat4 view_projection = ViewProjection(scene, *f.options);
   for (std::size_t i = 0; i < scene.instances.size(); ++i) {
     f.where.push_back(SceneWhere(scene) + ": instance " + std::to_string(i));
     f.meshes.push_back(&InstanceMesh(scene, i, f.where.back()));
+    f.mvp.push_back(view_projection * scene.instances[i].model);
     const float opacity = scene.instances[i].material.opacity;
     if (!(opacity >= 0.0f && opacity <= 1.0f)) {
       Fail(f.where.back(), "material opacity " + std::to_string(opacity) + " is not in [0, 1]");
@@ -100,58 +166,54 @@ void PlanChunks(ABufferFrame& f, Stats& stats) {
     AddClusterCounts(clusters, stats);
     for (const TriangleRange& range : clusters.kept) {
       for (std::size_t b = range.begin; b < range.end; b += kChunkTriangles) {
-        Chunk& c = f.chunks.emplace_back();
-        c.instance = static_cast<std::uint32_t>(i);
-        c.begin = b;
-        c.end = std::min(range.end, b + kChunkTriangles);
+        f.memory->chunks.push_back(
+            {static_cast<std::uint32_t>(i), b, std::min(range.end, b + kChunkTriangles)});
       }
     }
   }
 }
 
+// Sets up and bins every chunk. Setup transforms the vertices its chunk
+// uses into the chunk's window (no whole-mesh clip-space copy), which also
+// gives packet setup the screen positions it needs: the same records as
+// from a whole-mesh vertex stage, since the arithmetic per vertex is the
+// same.
 void SetupAndBin(ABufferFrame& f, Stats& stats) {
-  const glm::dmat4 view_projection = ViewProjection(*f.scene, *f.options);
-  std::vector<ClipSpaceVertices> vertices(f.meshes.size());
-  {
-    ScopedTimer timer(stats, "raster.vertex");
-    for (std::size_t i = 0; i < f.meshes.size(); ++i) {
-      const glm::dmat4 mvp = view_projection * f.scene->instances[i].model;
-      ResizeClipSpaceVertices(f.meshes[i]->num_vertices(), vertices[i]);
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, f.meshes[i]->num_vertices(), 16384),
-                        [&](const tbb::blocked_range<std::size_t>& r) {
-                          TransformVertexRange(f.setup.target, *f.meshes[i], mvp, f.setup.planes,
-                                               r.begin(), r.end(), vertices[i]);
-                        });
-    }
-  }
+  const std::vector<Chunk>& chunks = f.memory->chunks;
+  std::vector<ChunkState>& states = f.memory->states;
+  if (states.size() < chunks.size()) states.resize(chunks.size());
   {
     ScopedTimer timer(stats, "raster.setup");
-    tbb::parallel_for(std::size_t{0}, f.chunks.size(), [&](std::size_t k) {
-      Chunk& c = f.chunks[k];
+    tbb::parallel_for(std::size_t{0}, chunks.size(), [&](std::size_t k) {
+      const Chunk& c = chunks[k];
+      ChunkState& state = states[k];
+      state.batch.triangles.clear();
       try {
-        const SetupSource source{f.meshes[c.instance], &vertices[c.instance], c.begin, c.end,
-                                 &f.where[c.instance]};
+        const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
+                                 &f.where[c.instance], &f.mvp[c.instance]};
         // One piece per triangle is the common case; clipped triangles that
         // split into more grow the array once.
-        ReserveHuge(c.batch.triangles, c.end - c.begin);
-        SetupTriangles(f.setup, source, c.batch);
+        ReserveHuge(state.batch.triangles, c.end - c.begin);
+        SetupTriangles(f.setup, source, state.batch);
       } catch (...) {
-        c.error = std::current_exception();
+        state.error = std::current_exception();
       }
     });
   }
-  for (const Chunk& c : f.chunks) {  // the first error in submission order
-    if (c.error) std::rethrow_exception(c.error);
+  for (std::size_t k = 0; k < chunks.size(); ++k) {  // the first error in submission order
+    if (states[k].error) std::rethrow_exception(states[k].error);
   }
   ScopedTimer timer(stats, "raster.bin");
-  tbb::parallel_for(std::size_t{0}, f.chunks.size(), [&](std::size_t k) {
-    BinTriangles(f.grid, f.chunks[k].batch.triangles, f.chunks[k].bins);
+  tbb::parallel_for(std::size_t{0}, chunks.size(), [&](std::size_t k) {
+    ChunkState& state = states[k];
+    BinTriangles(f.grid, state.batch.triangles, state.bins);
+    std::size_t pixels = 0;
+    for (const RasterTriangle& t : state.batch.triangles) {
+      pixels += static_cast<std::size_t>(t.px_max - t.px_min + 1) * (t.py_max - t.py_min + 1);
+    }
+    state.box_pixels = pixels;
   });
 }
-
-// Per thread: the tile scratch and the arena its tile results live in,
-// kept until the lists are gathered.
-using ThreadScratch = tbb::enumerable_thread_specific<ABufferScratch>;
 
 // The tiles' counts, summed in tile order, and the largest working set.
 struct FrameListCounts : ListCounts {
@@ -167,49 +229,97 @@ std::int64_t ThreadCpuNs() {
   return std::int64_t{t.tv_sec} * 1'000'000'000 + t.tv_nsec;
 }
 
-// At most as many fragments as the frame can hold: per tile, the pixels its
-// triangles' boxes cover, counted with multiplicity (a triangle adds at most
-// one fragment to a pixel of its box), and never more than the budget per
-// pixel. Reserved up front, the frame's array takes each band's lists as
+// At most as many fragments as the frame can hold: a triangle adds at most
+// one fragment to each pixel of its box, and no pixel holds more than the
+// budget. Reserved up front, the frame's array takes each band's lists as
 // the band finishes and is never moved; pages past the lists' end are
-// address space only, never touched.
+// address space only, never touched. (The boxes are summed while binning
+// reads them; a bound per tile from the bins, tighter, cost a pass over
+// every bin and record of the frame.)
 std::size_t FragmentBound(const ABufferFrame& f, const ABufferContext& context) {
+  std::size_t boxes = 0;
+  for (std::size_t k = 0; k < f.memory->chunks.size(); ++k) {
+    boxes += f.memory->states[k].box_pixels;
+  }
+  const std::size_t pixels = static_cast<std::size_t>(f.grid.width) * f.grid.height;
+  return std::min(boxes, pixels * static_cast<std::size_t>(context.budget));
+}
+
+// Runs one tile into the calling thread's scratch and arena.
+void RunTile(const ABufferFrame& f, const ABufferContext& context, int tile) {
+  const std::int64_t start = ThreadCpuNs();
+  ABufferWorkspace::State& m = *f.memory;
+  const int slot = tbb::this_task_arena::current_thread_index();
+  ThreadState& thread = m.threads[static_cast<std::size_t>(slot)];
+  std::vector<ABufferTriangle>& list = thread.list;
+  list.clear();
+  for (std::size_t k = 0; k < m.chunks.size(); ++k) {
+    const std::uint32_t instance = m.chunks[k].instance;
+    const RasterTriangle* triangles = m.states[k].batch.triangles.data();
+    TileBinReader(m.states[k].bins, tile).ForEach([&](std::uint32_t i) {
+      list.push_back({&triangles[i], instance, f.alpha[instance]});
+    });
+  }
   const TileGrid& g = f.grid;
-  std::vector<std::size_t> bound(static_cast<std::size_t>(g.num_tiles()), 0);
-  tbb::parallel_for(0, g.num_tiles(), [&](int tile) {
-    const int x0 = (tile % g.tiles_x) * g.tile_px, y0 = (tile / g.tiles_x) * g.tile_px;
-    const int x1 = std::min(x0 + g.tile_px, g.width) - 1, y1 = std::min(y0 + g.tile_px, g.height) - 1;
-    const std::size_t cap = static_cast<std::size_t>(x1 - x0 + 1) * (y1 - y0 + 1) *
-                            static_cast<std::size_t>(context.budget);
-    std::size_t n = 0;
-    for (const Chunk& c : f.chunks) {
-      TileBinReader(c.bins, tile).ForEach([&](std::uint32_t i) {
-        const RasterTriangle& t = c.batch.triangles[i];
-        const int w = std::min(t.px_max, x1) - std::max(t.px_min, x0) + 1;
-        const int h = std::min(t.py_max, y1) - std::max(t.py_min, y0) + 1;
-        if (w > 0 && h > 0) n += static_cast<std::size_t>(w) * h;
-      });
-      if (n >= cap) break;
+  ABufferTileResult& result = m.results[static_cast<std::size_t>(tile)];
+  result.x0 = (tile % g.tiles_x) * g.tile_px;
+  result.y0 = (tile / g.tiles_x) * g.tile_px;
+  result.x1 = std::min(result.x0 + g.tile_px, g.width) - 1;
+  result.y1 = std::min(result.y0 + g.tile_px, g.height) - 1;
+  result.list_counts = ListCounts{};
+  if (context.path == ABufferTilePath::kFast) {
+    RasterizeABufferTile(context, list, thread.scratch, result);
+  } else {
+    RasterizeABufferTileSimple(context, list, thread.scratch, result);
+  }
+  thread.cpu_ns += ThreadCpuNs() - start;
+}
+
+// Appends the lists of tile row `row` to the frame's, in pixel order, one
+// tile row span at a time, and sums the row's counts in tile order.
+void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, FragmentBuffer& out,
+                   FrameListCounts& total) {
+  const std::size_t first_tile = static_cast<std::size_t>(row) * g.tiles_x;
+  const ABufferTileResult* results = m.results.data() + first_tile;
+  m.cursor.resize(static_cast<std::size_t>(g.tiles_x));
+  m.cursor_pixel.assign(static_cast<std::size_t>(g.tiles_x), 0);
+  for (int tx = 0; tx < g.tiles_x; ++tx) m.cursor[tx] = results[tx].fragments;
+  for (int y = results[0].y0; y <= results[0].y1; ++y) {
+    for (int tx = 0; tx < g.tiles_x; ++tx) {
+      const ABufferTileResult& r = results[tx];
+      std::size_t& pixel = m.cursor_pixel[tx];
+      std::size_t n = 0;
+      for (int x = r.x0; x <= r.x1; ++x, ++pixel) {
+        out.first[out.PixelIndex(x, y) + 1] = r.counts[pixel];
+        out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
+        n += r.counts[pixel];
+      }
+      out.fragments.insert(out.fragments.end(), m.cursor[tx], m.cursor[tx] + n);
+      m.cursor[tx] += n;
     }
-    bound[static_cast<std::size_t>(tile)] = std::min(n, cap);
-  });
-  std::size_t total = 0;
-  for (std::size_t n : bound) total += n;
-  return total;
+  }
+  for (int tx = 0; tx < g.tiles_x; ++tx) {
+    const ABufferTileResult& r = results[tx];
+    total.insertions += r.list_counts.insertions;
+    total.merged += r.list_counts.merged;
+    total.culled += r.list_counts.culled;
+    total.pool_bytes = std::max(total.pool_bytes, r.pool_bytes);
+  }
 }
 
 // The tile stage and the gather, one band of tile rows at a time: the
 // band's tiles in parallel (their lists in the threads' arenas, reused from
-// band to band, so that only the first band's are fresh memory), then the
-// band's lists appended to the frame's array in pixel order, one tile row
-// span at a time. A band has enough tiles to keep every thread busy.
+// band to band and frame to frame, so that only a first frame's first band's
+// are fresh memory), then the band's lists appended to the frame's array. A
+// band has enough tiles to keep every thread busy.
 void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, FragmentBuffer& out,
                        FrameListCounts& total, Stats& stats) {
   const TileGrid& g = f.grid;
-  std::vector<ABufferTileResult> results(static_cast<std::size_t>(g.num_tiles()));
-  ThreadScratch scratch;
-  tbb::enumerable_thread_specific<std::vector<ABufferTriangle>> lists;
-  tbb::enumerable_thread_specific<std::int64_t> cpu_ns(0);
+  ABufferWorkspace::State& m = *f.memory;
+  const int threads = tbb::this_task_arena::max_concurrency();
+  if (m.threads.size() < static_cast<std::size_t>(threads)) m.threads.resize(threads);
+  for (ThreadState& t : m.threads) t.cpu_ns = 0;
+  m.results.resize(static_cast<std::size_t>(g.num_tiles()));
   const std::size_t pixels = out.num_pixels();
   out.first.assign(pixels + 1, 0);
   out.approximated.assign(pixels, 0);
@@ -218,66 +328,21 @@ void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, Fra
     ScopedTimer timer(stats, "raster.gather");
     ReserveHuge(out.fragments, FragmentBound(f, context));
   }
-  const int threads = tbb::this_task_arena::max_concurrency();
   const int band_rows = std::max(1, (8 * threads + g.tiles_x - 1) / std::max(g.tiles_x, 1));
   for (int row0 = 0; row0 < g.tiles_y; row0 += band_rows) {
     const int row1 = std::min(row0 + band_rows, g.tiles_y);
     {
       ScopedTimer timer(stats, "raster.tiles");
-      for (ABufferScratch& s : scratch) s.arena.Reset();
-      tbb::parallel_for(row0 * g.tiles_x, row1 * g.tiles_x, [&](int tile) {
-        const std::int64_t start = ThreadCpuNs();
-        std::vector<ABufferTriangle>& list = lists.local();
-        list.clear();
-        for (const Chunk& c : f.chunks) {
-          TileBinReader(c.bins, tile).ForEach([&](std::uint32_t i) {
-            list.push_back({&c.batch.triangles[i], c.instance, f.alpha[c.instance]});
-          });
-        }
-        ABufferTileResult& result = results[static_cast<std::size_t>(tile)];
-        result.x0 = (tile % g.tiles_x) * g.tile_px;
-        result.y0 = (tile / g.tiles_x) * g.tile_px;
-        result.x1 = std::min(result.x0 + g.tile_px, g.width) - 1;
-        result.y1 = std::min(result.y0 + g.tile_px, g.height) - 1;
-        if (context.path == ABufferTilePath::kFast) {
-          RasterizeABufferTile(context, list, scratch.local(), result);
-        } else {
-          RasterizeABufferTileSimple(context, list, scratch.local(), result);
-        }
-        cpu_ns.local() += ThreadCpuNs() - start;
-      });
+      for (ThreadState& t : m.threads) t.scratch.arena.Reset();
+      tbb::parallel_for(row0 * g.tiles_x, row1 * g.tiles_x,
+                        [&](int tile) { RunTile(f, context, tile); });
     }
     ScopedTimer timer(stats, "raster.gather");
-    for (int row = row0; row < row1; ++row) {
-      const std::size_t first_tile = static_cast<std::size_t>(row) * g.tiles_x;
-      std::vector<const Fragment*> cursor(static_cast<std::size_t>(g.tiles_x));
-      std::vector<std::size_t> pixel(static_cast<std::size_t>(g.tiles_x), 0);
-      for (int tx = 0; tx < g.tiles_x; ++tx) cursor[tx] = results[first_tile + tx].fragments;
-      for (int y = results[first_tile].y0; y <= results[first_tile].y1; ++y) {
-        for (int tx = 0; tx < g.tiles_x; ++tx) {
-          const ABufferTileResult& r = results[first_tile + tx];
-          std::size_t n = 0;
-          for (int x = r.x0; x <= r.x1; ++x, ++pixel[tx]) {
-            out.first[out.PixelIndex(x, y) + 1] = r.counts[pixel[tx]];
-            out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel[tx]];
-            n += r.counts[pixel[tx]];
-          }
-          out.fragments.insert(out.fragments.end(), cursor[tx], cursor[tx] + n);
-          cursor[tx] += n;
-        }
-      }
-      for (int tx = 0; tx < g.tiles_x; ++tx) {
-        ABufferTileResult& r = results[first_tile + tx];
-        total.insertions += r.list_counts.insertions;  // summed in tile order
-        total.merged += r.list_counts.merged;
-        total.culled += r.list_counts.culled;
-        total.pool_bytes = std::max(total.pool_bytes, r.pool_bytes);
-        r = ABufferTileResult{};
-      }
-    }
+    for (int row = row0; row < row1; ++row) GatherTileRow(m, g, row, out, total);
   }
-  stats.timings_ms["raster.tiles_cpu"] +=
-      static_cast<double>(cpu_ns.combine(std::plus<>())) * 1e-6;
+  std::int64_t cpu_ns = 0;
+  for (const ThreadState& t : m.threads) cpu_ns += t.cpu_ns;
+  stats.timings_ms["raster.tiles_cpu"] += static_cast<double>(cpu_ns) * 1e-6;
 }
 
 // The frame's offsets from the per-pixel counts, and the stats.
@@ -308,14 +373,27 @@ void FinishLists(const FrameListCounts& total, FragmentBuffer& out, Stats& stats
   stats.info["abuffer.memory.avg_pixel_bytes"] = avg;
 }
 
+// Per-frame state of the workspace: no chunk, no error left by a failed
+// frame.
+void StartFrame(ABufferWorkspace::State& m) {
+  m.chunks.clear();
+  for (ChunkState& state : m.states) {
+    state.batch.counts = SetupCounts{};
+    state.error = nullptr;
+  }
+}
+
 void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& out, Stats& stats) {
+  StartFrame(*f.memory);
   PlanChunks(f, stats);
   SetupAndBin(f, stats);
   FrameListCounts total;
   RunTilesAndGather(f, context, out, total, stats);
   SetupCounts counts;
   std::int64_t input = 0;
-  for (const Chunk& c : f.chunks) AccumulateCounts(counts, c.batch.counts);
+  for (std::size_t k = 0; k < f.memory->chunks.size(); ++k) {
+    AccumulateCounts(counts, f.memory->states[k].batch.counts);
+  }
   for (const scene::Mesh* mesh : f.meshes)
     input += static_cast<std::int64_t>(mesh->num_triangles());
   AddTriangleCounts(counts, input, stats);
@@ -326,9 +404,11 @@ void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& ou
 
 void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptions& options,
                                     const SamplePattern& pattern, const ABufferTargets& targets,
-                                    ABufferTilePath path, Stats& stats) {
+                                    ABufferTilePath path, Stats& stats,
+                                    ABufferWorkspace& workspace) {
   Validate(scene, options, pattern, targets);
   ABufferFrame f;
+  f.memory = &workspace.state();
   f.scene = &scene;
   f.options = &options;
   f.setup = MakeSetupContext(scene, options, pattern);
@@ -374,10 +454,24 @@ void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptio
   stats.info["isa"] = context.kernel.name;
 }
 
+void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptions& options,
+                                    const SamplePattern& pattern, const ABufferTargets& targets,
+                                    ABufferTilePath path, Stats& stats) {
+  ABufferWorkspace workspace;
+  RasterizeABufferOnPath(scene, options, pattern, targets, path, stats, workspace);
+}
+
 void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
                       const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats) {
+  ABufferWorkspace workspace;
+  RasterizeABuffer(scene, options, pattern, targets, stats, workspace);
+}
+
+void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
+                      const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats,
+                      ABufferWorkspace& workspace) {
   detail::RasterizeABufferOnPath(scene, options, pattern, targets, detail::ABufferTilePath::kFast,
-                                 stats);
+                                 stats, workspace);
 }
 
 }  // namespace tessera::raster

@@ -443,7 +443,7 @@ void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResu
     const PixelList& list = scratch.lists[p];
     scratch.arena.Append(list.slots, static_cast<std::size_t>(list.count));
   }
-  result.pool_bytes = scratch.pool.size() * sizeof(Fragment) +
+  result.pool_bytes = pixels * scratch.replay.size() * sizeof(Fragment) +
                       scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
 }
 

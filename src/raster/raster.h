@@ -120,6 +120,37 @@ struct ABufferTargets {
 void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
                       const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats);
 
+/// The A-buffer's frame memory (every chunk's set-up records, bins and
+/// vertex window, the per-thread tile pools, sample buffers and arenas, the
+/// tiles' results), kept between frames as TiledWorkspace keeps the tiled
+/// engine's. A class of its own: the A-buffer keeps a whole frame's chunks
+/// where the tiled engine keeps one pass's, and a renderer only ever needs
+/// one of the two. Holds no result: any scene, size, pattern, budget or
+/// option may follow any other, and a frame that failed leaves it as usable
+/// as a fresh one. Not thread-safe: one frame at a time per workspace.
+class ABufferWorkspace {
+ public:
+  ABufferWorkspace();
+  ~ABufferWorkspace();
+  ABufferWorkspace(ABufferWorkspace&&) noexcept;
+  ABufferWorkspace& operator=(ABufferWorkspace&&) noexcept;
+  /// Bytes the workspace holds (capacity, not use).
+  std::size_t bytes() const;
+
+  struct State;  ///< defined by the engine (abuffer.cpp)
+  State& state() { return *state_; }
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
+/// RasterizeABuffer with its frame memory taken from (and left in)
+/// `workspace`. The fragment buffer's arrays are cleared, not freed, so a
+/// buffer reused from the previous frame is filled without fresh memory.
+void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
+                      const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats,
+                      ABufferWorkspace& workspace);
+
 /// Debug output: how many rasterized triangles cover each sample, separately
 /// for front- and back-facing ones, with no depth test. Indexed like
 /// VisibilityBuffer::Index. For a closed mesh seen from outside, front and

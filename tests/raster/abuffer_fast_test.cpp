@@ -21,67 +21,14 @@
 #include "raster/detail/fixed.h"
 #include "raster/detail/simd.h"
 #include "raster/raster.h"
+#include "raster/test_abuffer.h"
 #include "raster/test_oracle.h"
 
 namespace tessera::raster {
 namespace {
 
-// n random triangles over `instances` instances (odd ones transparent with
-// opacity 0.4), some of them crossing the near plane (clipped into fan
-// pieces of one primitive) and some sharing one depth plane (equal depths).
-scene::Scene RandomScene(std::uint64_t seed, int n, int width, int height, int instances) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  scene::Scene s = testing::MakeScene(width, height, testing::Camera90());
-  for (int i = 0; i < instances; ++i) {
-    scene::Mesh m;
-    for (int t = 0; t < n / instances; ++t) {
-      const double size = (t % 5 == 0) ? 1.5 : 0.3;
-      glm::dvec3 c(u(rng) * 3, u(rng) * 3, -4 + 3.2 * u(rng));
-      if (t % 11 == 0) {
-        // Across the near plane (0.5): clipped into fan pieces.
-        c = glm::dvec3(u(rng) * 0.4, u(rng) * 0.4, -0.6);
-        testing::AddTriangle(m, c + glm::dvec3(-0.5, -0.4, 0.45), c + glm::dvec3(0.5, -0.3, -0.5),
-                             c + glm::dvec3(0.1, 0.5, 0.1 * u(rng)));
-        continue;
-      }
-      if (t % 7 == 0) {
-        // Parallel to the image plane at a depth every instance shares.
-        c.z = -3.0;
-        testing::AddTriangle(m, c + size * glm::dvec3(u(rng), u(rng), 0),
-                             c + size * glm::dvec3(u(rng), u(rng), 0),
-                             c + size * glm::dvec3(u(rng), u(rng), 0));
-        continue;
-      }
-      testing::AddTriangle(m, c + size * glm::dvec3(u(rng), u(rng), u(rng)),
-                           c + size * glm::dvec3(u(rng), u(rng), u(rng)),
-                           c + size * glm::dvec3(u(rng), u(rng), u(rng)));
-    }
-    testing::AddInstance(s, m, glm::dmat4(1.0));
-    s.instances.back().material.opacity = (i % 2 == 1) ? 0.4f : 1.0f;
-  }
-  return s;
-}
-
-void ExpectSameLists(const FragmentBuffer& a, const FragmentBuffer& b, const std::string& what) {
-  ASSERT_EQ(a.first, b.first) << what;
-  ASSERT_EQ(a.approximated, b.approximated) << what;
-  ASSERT_EQ(a.fragments.size(), b.fragments.size()) << what;
-  for (std::size_t i = 0; i < a.fragments.size(); ++i) {
-    const Fragment& x = a.fragments[i];
-    const Fragment& y = b.fragments[i];
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth), std::bit_cast<std::uint32_t>(y.depth))
-        << what << " fragment " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth_far), std::bit_cast<std::uint32_t>(y.depth_far))
-        << what << " fragment " << i;
-    ASSERT_EQ(x.mesh_id, y.mesh_id) << what << " fragment " << i;
-    ASSERT_EQ(x.prim_id, y.prim_id) << what << " fragment " << i;
-    ASSERT_EQ(x.coverage, y.coverage) << what << " fragment " << i;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.alpha), std::bit_cast<std::uint32_t>(y.alpha)) << what;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b1), std::bit_cast<std::uint32_t>(y.b1)) << what;
-    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b2), std::bit_cast<std::uint32_t>(y.b2)) << what;
-  }
-}
+using testing::ExpectSameLists;
+using testing::RandomScene;
 
 TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
   std::mt19937_64 rng(73);
@@ -490,6 +437,10 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnLayersOfPixelSizedTriangles) {
 TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
   const std::vector<std::string> isas = testing::RunnableIsas();
   ASSERT_FALSE(isas.empty());
+  // The fast path keeps its frame memory from configuration to
+  // configuration (as a renderer does), the simple one starts fresh each
+  // time: the lists must not depend on it.
+  ABufferWorkspace kept;
   int seed = 0;
   for (const std::string& isa : isas) {
     for (const int samples : {1, 4, 16, 64}) {
@@ -513,9 +464,11 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
             VisibilityBuffer fast_opaque, simple_opaque;
             Stats fast_stats, simple_stats;
             detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
-                                           detail::ABufferTilePath::kFast, fast_stats);
+                                           detail::ABufferTilePath::kFast, fast_stats, kept);
+            ABufferWorkspace fresh;
             detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
-                                           detail::ABufferTilePath::kSimple, simple_stats);
+                                           detail::ABufferTilePath::kSimple, simple_stats,
+                                           fresh);
             const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
                                      std::to_string(budget) + " tile " + std::to_string(tile);
             ExpectSameLists(fast, simple, what);

@@ -71,6 +71,12 @@ class FragmentArena {
     for (std::vector<Fragment>& chunk : chunks_) chunk.clear();
     current_ = 0;
   }
+  /// Bytes the arena holds (capacity).
+  std::size_t bytes() const {
+    std::size_t n = 0;
+    for (const std::vector<Fragment>& chunk : chunks_) n += chunk.capacity() * sizeof(Fragment);
+    return n;
+  }
 
  private:
   std::vector<std::vector<Fragment>> chunks_;
@@ -104,7 +110,9 @@ struct ABufferTileResult {
   const Fragment* fragments = nullptr;  ///< the pixels' lists, concatenated (in an arena)
   std::vector<std::uint8_t> approximated;
   ListCounts list_counts;
-  std::size_t pool_bytes = 0;  ///< the tile's working set (pool and sample buffers)
+  /// The tile's working set (its pool slots and sample buffers): what the
+  /// tile needs, not what the reused scratch holds.
+  std::size_t pool_bytes = 0;
 };
 
 /// Runs the tile [x0, x1] × [y0, y1] over `triangles` (submission order):
@@ -122,7 +130,12 @@ void RasterizeABufferTileSimple(const ABufferContext& context,
                                 const std::vector<ABufferTriangle>& triangles,
                                 ABufferScratch& scratch, ABufferTileResult& result);
 
-/// RasterizeABuffer (raster.h) with its tile stage on `path`.
+/// RasterizeABuffer (raster.h) with its tile stage on `path` and its frame
+/// memory in `workspace`.
+void RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptions& options,
+                            const SamplePattern& pattern, const ABufferTargets& targets,
+                            ABufferTilePath path, Stats& stats, ABufferWorkspace& workspace);
+/// The same with frame memory of its own.
 void RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptions& options,
                             const SamplePattern& pattern, const ABufferTargets& targets,
                             ABufferTilePath path, Stats& stats);
