@@ -6,18 +6,20 @@
 // (abuffer_tile.cpp) and the band's lists appended to the frame's in pixel
 // order. All of that memory lives in an ABufferWorkspace that a renderer
 // keeps between frames.
-#include <tbb/blocked_range.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <time.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "raster/detail/abuffer_tile.h"
@@ -69,6 +71,7 @@ struct ChunkState {
 // their band is gathered, the tile's triangle list and the thread's CPU time.
 struct ThreadState {
   ABufferScratch scratch;
+  FragmentArena gathering;  // the previous band's lists, while they are gathered
   std::vector<ABufferTriangle> list;
   std::int64_t cpu_ns = 0;
 };
@@ -106,7 +109,7 @@ std::size_t ABufferWorkspace::bytes() const {
     const ABufferScratch& s = t.scratch;
     n += s.pool.capacity() * sizeof(Fragment) +
          s.depth.capacity() * (sizeof(float) + sizeof(std::uint32_t)) +
-         s.lists.capacity() * sizeof(PixelList) + s.arena.bytes() +
+         s.lists.capacity() * sizeof(PixelList) + s.arena.bytes() + t.gathering.bytes() +
          t.list.capacity() * sizeof(ABufferTriangle);
   }
   for (const ABufferTileResult& r : m.results) {
@@ -215,9 +218,12 @@ void SetupAndBin(ABufferFrame& f, Stats& stats) {
   });
 }
 
-// The tiles' counts, summed in tile order, and the largest working set.
+// The tiles' counts, summed in tile order, the largest working set, the
+// longest list and the pixels that overflowed.
 struct FrameListCounts : ListCounts {
   std::size_t pool_bytes = 0;
+  std::uint32_t worst = 0;
+  std::int64_t overflow_pixels = 0;
 };
 
 // CPU time of the calling thread in ns: the tile stage's cost without the
@@ -276,7 +282,9 @@ void RunTile(const ABufferFrame& f, const ABufferContext& context, int tile) {
 }
 
 // Appends the lists of tile row `row` to the frame's, in pixel order, one
-// tile row span at a time, and sums the row's counts in tile order.
+// tile row span at a time, with each pixel's offset (the lists arrive in
+// pixel order, so the offset is the array's size then), and sums the row's
+// counts in tile order.
 void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, FragmentBuffer& out,
                    FrameListCounts& total) {
   const std::size_t first_tile = static_cast<std::size_t>(row) * g.tiles_x;
@@ -288,12 +296,16 @@ void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, Fragm
     for (int tx = 0; tx < g.tiles_x; ++tx) {
       const ABufferTileResult& r = results[tx];
       std::size_t& pixel = m.cursor_pixel[tx];
-      std::size_t n = 0;
+      std::size_t offset = out.fragments.size();
       for (int x = r.x0; x <= r.x1; ++x, ++pixel) {
-        out.first[out.PixelIndex(x, y) + 1] = r.counts[pixel];
+        const std::uint32_t count = r.counts[pixel];
+        out.first[out.PixelIndex(x, y)] = static_cast<std::uint32_t>(offset);
         out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
-        n += r.counts[pixel];
+        total.worst = std::max(total.worst, count);
+        total.overflow_pixels += r.approximated[pixel];
+        offset += count;
       }
+      const std::size_t n = offset - out.fragments.size();
       out.fragments.insert(out.fragments.end(), m.cursor[tx], m.cursor[tx] + n);
       m.cursor[tx] += n;
     }
@@ -307,11 +319,19 @@ void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, Fragm
   }
 }
 
+// Milliseconds since `start` (steady clock).
+double MsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
 // The tile stage and the gather, one band of tile rows at a time: the
-// band's tiles in parallel (their lists in the threads' arenas, reused from
-// band to band and frame to frame, so that only a first frame's first band's
-// are fresh memory), then the band's lists appended to the frame's array. A
-// band has enough tiles to keep every thread busy.
+// band's tiles in parallel, their lists in the threads' arenas, while the
+// previous band's lists are appended to the frame's array (by one thread;
+// the others run tiles). Each thread has two arenas, one filled by its
+// tiles and one being gathered, swapped from band to band; both are kept
+// by the workspace, so that after a first frame no list goes to fresh
+// memory. A band has enough tiles to keep every thread busy.
 void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, FragmentBuffer& out,
                        FrameListCounts& total, Stats& stats) {
   const TileGrid& g = f.grid;
@@ -321,41 +341,53 @@ void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, Fra
   for (ThreadState& t : m.threads) t.cpu_ns = 0;
   m.results.resize(static_cast<std::size_t>(g.num_tiles()));
   const std::size_t pixels = out.num_pixels();
-  out.first.assign(pixels + 1, 0);
-  out.approximated.assign(pixels, 0);
+  out.first.resize(pixels + 1);  // every entry is written by the gather
+  out.approximated.resize(pixels);
   out.fragments.clear();
   {
     ScopedTimer timer(stats, "raster.gather");
     ReserveHuge(out.fragments, FragmentBound(f, context));
   }
   const int band_rows = std::max(1, (8 * threads + g.tiles_x - 1) / std::max(g.tiles_x, 1));
-  for (int row0 = 0; row0 < g.tiles_y; row0 += band_rows) {
-    const int row1 = std::min(row0 + band_rows, g.tiles_y);
-    {
-      ScopedTimer timer(stats, "raster.tiles");
-      for (ThreadState& t : m.threads) t.scratch.arena.Reset();
-      tbb::parallel_for(row0 * g.tiles_x, row1 * g.tiles_x,
-                        [&](int tile) { RunTile(f, context, tile); });
-    }
-    ScopedTimer timer(stats, "raster.gather");
+  double gather_ms = 0.0;  // summed here: the gather runs beside the tiles' timer
+  const auto gather = [&](int row0, int row1) {
+    const auto start = std::chrono::steady_clock::now();
     for (int row = row0; row < row1; ++row) GatherTileRow(m, g, row, out, total);
+    gather_ms += MsSince(start);
+  };
+  int last0 = 0, last1 = 0;  // the band whose lists wait to be gathered
+  int bands = 0;
+  for (int row0 = 0; row0 < g.tiles_y; row0 += band_rows, ++bands) {
+    const int row1 = std::min(row0 + band_rows, g.tiles_y);
+    ScopedTimer timer(stats, "raster.tiles");
+    for (ThreadState& t : m.threads) {
+      std::swap(t.scratch.arena, t.gathering);
+      t.scratch.arena.Reset();  // its lists were gathered with the band before
+    }
+    tbb::parallel_invoke([&] { gather(last0, last1); },
+                         [&] {
+                           tbb::parallel_for(row0 * g.tiles_x, row1 * g.tiles_x,
+                                             [&](int tile) { RunTile(f, context, tile); });
+                         });
+    last0 = row0;
+    last1 = row1;
   }
+  gather(last0, last1);
+  if (bands % 2 == 1) {
+    // Every frame's first band fills the same arena, so that a frame like
+    // the one before uses no arena memory that one did not.
+    for (ThreadState& t : m.threads) std::swap(t.scratch.arena, t.gathering);
+  }
+  out.first[pixels] = static_cast<std::uint32_t>(out.fragments.size());
+  stats.timings_ms["raster.gather"] += gather_ms;
   std::int64_t cpu_ns = 0;
   for (const ThreadState& t : m.threads) cpu_ns += t.cpu_ns;
   stats.timings_ms["raster.tiles_cpu"] += static_cast<double>(cpu_ns) * 1e-6;
 }
 
-// The frame's offsets from the per-pixel counts, and the stats.
+// The frame's stats from the gathered lists.
 void FinishLists(const FrameListCounts& total, FragmentBuffer& out, Stats& stats) {
-  ScopedTimer timer(stats, "raster.gather");
   const std::size_t pixels = out.num_pixels();
-  std::uint32_t worst = 0;
-  for (std::size_t p = 0; p < pixels; ++p) {
-    worst = std::max(worst, out.first[p + 1]);
-    out.first[p + 1] += out.first[p];
-  }
-  std::int64_t overflow = 0;
-  for (std::uint8_t a : out.approximated) overflow += a;
   // Per pixel: its offset, its approximation flag and its fragments.
   const std::size_t fixed_bytes = sizeof(std::uint32_t) + sizeof(std::uint8_t);
   const std::size_t bytes = out.fragments.size() * sizeof(Fragment) + pixels * fixed_bytes;
@@ -363,10 +395,10 @@ void FinishLists(const FrameListCounts& total, FragmentBuffer& out, Stats& stats
   stats.Add("abuffer.insertions", total.insertions);
   stats.Add("abuffer.merged", total.merged);
   stats.Add("abuffer.culled", total.culled);
-  stats.Add("abuffer.overflow_pixels", overflow);
+  stats.Add("abuffer.overflow_pixels", total.overflow_pixels);
   stats.Add("abuffer.memory.bytes", static_cast<std::int64_t>(bytes));
   stats.Add("abuffer.memory.worst_pixel_bytes",
-            static_cast<std::int64_t>(worst * sizeof(Fragment) + fixed_bytes));
+            static_cast<std::int64_t>(total.worst * sizeof(Fragment) + fixed_bytes));
   stats.Add("abuffer.memory.tile_pool_bytes", static_cast<std::int64_t>(total.pool_bytes));
   char avg[32];
   std::snprintf(avg, sizeof avg, "%.3f", pixels ? static_cast<double>(bytes) / pixels : 0.0);

@@ -113,9 +113,12 @@ struct ABufferTargets {
 /// opaque fragment), abuffer.memory.bytes (the frame's fragment lists),
 /// abuffer.memory.worst_pixel_bytes, abuffer.memory.tile_pool_bytes (one
 /// tile's working set); info abuffer.memory.avg_pixel_bytes, engine=abuffer,
-/// isa; timings raster.vertex, raster.setup, raster.bin, raster.tiles,
-/// raster.tiles_cpu (the tile stage's CPU time summed over its threads),
-/// raster.gather. Throws Error for more than 64 samples, a budget outside
+/// isa; timings raster.vertex (0: setup transforms each chunk's vertices, its
+/// time is in raster.setup), raster.setup, raster.bin, raster.tiles (the
+/// bands of tiles, with the gather of each band's lists beside the next
+/// band's tiles), raster.tiles_cpu (the tile stage's CPU time summed over
+/// its threads), raster.gather (the gather's own time, most of it within
+/// raster.tiles). Throws Error for more than 64 samples, a budget outside
 /// 1..1024, a material opacity outside [0, 1] or depth_test off.
 void RasterizeABuffer(const scene::Scene& scene, const RenderOptions& options,
                       const SamplePattern& pattern, const ABufferTargets& targets, Stats& stats);
