@@ -3,11 +3,14 @@
 // MSAA z-buffer (N depth-tested samples per pixel + box-filter shade) and the
 // supersampled z-buffer (1 sample on a kx x ky larger image + the same box
 // filter, as the samples of an MSAA pixel), each shaded flat. Counters: frame
-// time split into raster_ms / resolve_ms, memory per pixel (A-buffer lists
+// time split into raster_ms / resolve_ms (and raster_cpu_ms, the process's
+// CPU time per frame), memory per pixel (A-buffer lists
 // average and worst, z-buffer sample arrays), the process's peak RSS over the
 // run, fragment insertions per second (and per core second of the tile
 // stage's CPU time); label = SIMD target.
 #include <benchmark/benchmark.h>
+
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -47,6 +50,14 @@ double PeakBytes() {
     }
   }
   return -1.0;
+}
+
+// CPU time of the process (every thread) in ms: what a frame costs without
+// the time other processes of a shared machine take from its wall time.
+double ProcessCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 const scene::Scene& Workload(const std::string& name) {
@@ -194,13 +205,15 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   const api::Renderer renderer(options);
   const shade::ShadeOptions shading{shade::Shading::kFlat, {}, 0};
   api::Frame frame;
-  double raster_ms = 0, resolve_ms = 0;
+  double raster_ms = 0, resolve_ms = 0, raster_cpu_ms = 0;
   ResetPeak();
   for (auto _ : state) {
     Stats timing;
     {
+      const double cpu_start = ProcessCpuMs();
       ScopedTimer t(timing, "raster");
       renderer.Render(s, frame);  // reuses the previous frame's buffers
+      raster_cpu_ms += ProcessCpuMs() - cpu_start;
     }
     Image image;
     {
@@ -218,6 +231,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["raster_ms"] = raster_ms / n;
+  state.counters["raster_cpu_ms"] = raster_cpu_ms / n;
   state.counters["resolve_ms"] = resolve_ms / n;
   state.counters["peak_rss_mb"] = PeakBytes() / 1e6;
   const double pixels = static_cast<double>(kWidth) * kHeight;
