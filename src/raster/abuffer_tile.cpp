@@ -289,20 +289,13 @@ class FastRun : public ABufferRun {
   // FrontFragment folds (PerspectiveBary's operations for the two
   // barycentrics kept, at the lowest front sample).
   void WriteFragment(const ABufferTriangle& tri, const FrontPixel& p, Fragment& f) const {
-    const RasterTriangle& t = *tri.triangle;
-    const SamplePoint at = PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front));
-    const double q0 = static_cast<double>(EvaluateEdge(t.edges[0], at.x, at.y)) * t.inv_w[0];
-    const double q1 = static_cast<double>(EvaluateEdge(t.edges[1], at.x, at.y)) * t.inv_w[1];
-    const double q2 = static_cast<double>(EvaluateEdge(t.edges[2], at.x, at.y)) * t.inv_w[2];
-    const double den = (q0 + q1) + q2;
     f.depth = p.front.nearest;
     f.depth_far = p.front.farthest;
     f.mesh_id = tri.mesh_id;
-    f.prim_id = t.prim;
+    f.prim_id = tri.triangle->prim;
     f.coverage = p.front.front;
     f.alpha = tri.alpha;
-    f.b1 = static_cast<float>(((q0 * t.bary[0].y + q1 * t.bary[1].y) + q2 * t.bary[2].y) / den);
-    f.b2 = static_cast<float>(((q0 * t.bary[0].z + q1 * t.bary[1].z) + q2 * t.bary[2].z) / den);
+    StoreBary(*tri.triangle, PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front)), f);
   }
 
   // The fused opaque kernel over the pixels `r` of the area.
