@@ -250,6 +250,8 @@ struct RenderOptions {
   int samples = 1;                         ///< samples per pixel (SamplePattern::Standard)
   bool depth_test = true;                  ///< false: later triangles always overwrite
   int abuffer_budget = kDefaultABufferBudget;  ///< A-buffer pool: fragments per pixel of a tile
+
+  friend bool operator==(const RenderOptions&, const RenderOptions&) = default;
 };
 
 /// What a stage measured: timings in milliseconds and counters, both keyed by
