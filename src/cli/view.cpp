@@ -1,7 +1,8 @@
 // `tessera view`: an SDL2 window showing tessera's own frames (api::Renderer,
 // then shade::Shade) of a scene. Frames are rendered only when something
-// changed; keys toggle the knobs of the lecture's exercise, the mouse orbits
-// and zooms, and a status line names the frame time and triangle counts.
+// changed, by one renderer kept while the render options stay the same; keys
+// toggle the knobs of the lecture's exercise, the mouse orbits and zooms, and
+// a status line names the frame time and triangle counts.
 #define SDL_MAIN_HANDLED
 #include <SDL.h>
 
@@ -9,6 +10,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "api/api.h"
 #include "cli/cli.h"
@@ -201,12 +203,37 @@ std::string StatusLine(const ViewState& st, const Stats& stats, double frame_ms)
   return line;
 }
 
+/// The session's renderer and frame, kept from one frame of the window to
+/// the next so that the renderer's frame memory and the frame's visibility
+/// buffer are reused (a new renderer would allocate and fault in both again).
+/// The camera, the shading and the window's size are not render options:
+/// only a key that changes RenderOptions builds a new renderer.
+class FrameSource {
+ public:
+  /// `s` rendered with `options` (by a new renderer when they differ from
+  /// the last frame's); valid until the next call.
+  const api::Frame& Render(const scene::Scene& s, const RenderOptions& options) {
+    rebuilt_ = !renderer_ || renderer_->options() != options;
+    if (rebuilt_) renderer_.emplace(options);
+    renderer_->Render(s, frame_);
+    return frame_;
+  }
+  /// Whether the last Render built its renderer.
+  bool rebuilt() const { return rebuilt_; }
+
+ private:
+  std::optional<api::Renderer> renderer_;
+  api::Frame frame_;
+  bool rebuilt_ = false;
+};
+
 /// Renders, shades and draws the status line: one frame of the window.
-std::string DrawFrame(scene::Scene& s, const ViewState& st, view::Canvas& canvas) {
+std::string DrawFrame(scene::Scene& s, const ViewState& st, FrameSource& source,
+                      view::Canvas& canvas) {
   const scene::Camera base = s.camera;
   s.camera = view::CameraAt(st.orbit, base);
   const auto start = std::chrono::steady_clock::now();
-  const api::Frame frame = api::Renderer(st.options).Render(s);
+  const api::Frame& frame = source.Render(s, st.options);
   const Image image = shade::Shade(frame.visibility, s, {st.shading, {}, st.options.threads});
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -246,6 +273,7 @@ int RunView(const ViewArgs& args) {
   if (!shots.empty()) std::filesystem::create_directories(shots);
 
   Window window(s.width, s.height);
+  FrameSource source;
   view::Canvas canvas, shot;
   int frames = 0, saved = 0;
   while (!st.quit) {
@@ -264,7 +292,7 @@ int RunView(const ViewArgs& args) {
     }
     st.exposed = false;
     st.dirty = false;
-    const std::string status = DrawFrame(s, st, canvas);
+    const std::string status = DrawFrame(s, st, source, canvas);
     window.SetTitle("tessera view: " + status);
     const bool save = !shots.empty() || st.shot;
     window.Present(canvas, save ? &shot : nullptr);
@@ -274,7 +302,10 @@ int RunView(const ViewArgs& args) {
       view::WriteScreenshot(shots.empty() ? std::filesystem::path(name) : shots / name, shot);
       st.shot = false;
     }
-    if (!args.common.quiet) std::fprintf(stderr, "tessera: view: %s\n", status.c_str());
+    if (!args.common.quiet) {
+      std::fprintf(stderr, "tessera: view: %s%s\n", status.c_str(),
+                   source.rebuilt() ? "  (new renderer)" : "");
+    }
     if (++frames == args.frames) break;
   }
   return kExitOk;

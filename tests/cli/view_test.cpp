@@ -1,7 +1,9 @@
 // `tessera view` driven by real X events: an Xvfb server, the viewer saving
 // every frame (--screenshot-dir), xdotool typing keys and turning the wheel.
 // Each toggle must change the picture as the lecture's exercise says, and
-// toggling back must restore it. Missing Xvfb/xdotool is a failure, not a skip.
+// toggling back must restore it; the viewer's log says which frames needed a
+// new renderer. Missing Xvfb/xdotool is a failure, not a skip.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <png.h>
 #include <poll.h>
@@ -14,6 +16,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
 #include <memory>
 #include <regex>
 #include <sstream>
@@ -165,17 +170,17 @@ std::vector<fs::path> Frames(const fs::path& dir) {
   return frames;
 }
 
-/// The viewer under test, its screenshots and the X display it runs on.
+/// The viewer under test, its screenshots, its log (stderr: one line per
+/// frame) and the X display it runs on.
 class ViewSession {
  public:
   ViewSession(const std::string& display, const fs::path& dir, const std::string& options)
-      : display_(display), dir_(dir) {
+      : display_(display), dir_(dir), log_(dir / "view.log") {
     std::vector<std::string> argv = {TESSERA_BINARY, "view"};
     const std::string scene = std::string(TESSERA_SOURCE_DIR) + "/scenes/cube.json";
     for (const std::string& a : {scene, std::string("--width"), std::to_string(kWidth),
                                  std::string("--height"), std::to_string(kHeight),
-                                 std::string("--screenshot-dir"), dir.string(),
-                                 std::string("-q")}) {
+                                 std::string("--screenshot-dir"), dir.string()}) {
       argv.push_back(a);
     }
     std::istringstream words(options);
@@ -187,10 +192,30 @@ class ViewSession {
     const char* asan = std::getenv("ASAN_OPTIONS");
     const std::string asan_options =
         "ASAN_OPTIONS=" + std::string(asan ? asan : "") + (asan ? ":" : "") + "detect_leaks=0";
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
     view_ = std::make_unique<Child>(
-        argv, std::vector<std::string>{"DISPLAY=" + display, asan_options});
+        argv, std::vector<std::string>{"DISPLAY=" + display, asan_options}, &actions);
+    posix_spawn_file_actions_destroy(&actions);
   }
   Child& process() { return *view_; }
+
+  /// What the viewer wrote to stderr so far.
+  std::string Log() const {
+    std::ifstream in(log_);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  }
+  /// The log's per-frame lines ("tessera: view: STATUS"), in order.
+  std::vector<std::string> FrameLines() const {
+    std::vector<std::string> lines;
+    std::istringstream in(Log());
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("tessera: view: ", 0) == 0) lines.push_back(line);
+    }
+    return lines;
+  }
 
   /// Runs xdotool on the display; true when it succeeded.
   bool Xdo(const std::string& args) const {
@@ -219,6 +244,7 @@ class ViewSession {
  private:
   std::string display_;
   fs::path dir_;
+  fs::path log_;
   std::unique_ptr<Child> view_;
   std::size_t seen_ = 0;
 };
@@ -278,6 +304,7 @@ class CliViewSession : public ::testing::Test {
     ASSERT_TRUE(view_->Xdo("search --sync --name \"tessera view\" mousemove --window %1 100 75"));
   }
   void TearDown() override {
+    if (HasFailure() && view_) std::cerr << "the viewer's log:\n" << view_->Log();
     view_.reset();
     x_.reset();
     fs::remove_all(dir_);
@@ -321,6 +348,28 @@ TEST_F(CliViewSession, ShadingDepthFormatAndCameraKeysChangeTheFrame) {
   ASSERT_TRUE(view_->Xdo("mousedown 1 mousemove_relative 30 0 mouseup 1"));
   EXPECT_NE(view_->Settle().Picture(), first_.Picture());
   ExpectQuitKeyCloses();
+}
+
+TEST_F(CliViewSession, KeepsItsRendererUntilTheRenderOptionsChange) {
+  // Shading and the camera are not render options: the renderer of the
+  // first frame draws them. Backface culling and the depth format are: each
+  // builds a new renderer, which the frames after it keep.
+  EXPECT_NE(view_->Key("s").Picture(), first_.Picture());  // shading
+  ASSERT_TRUE(view_->Xdo("click 4"));                       // zoom in
+  EXPECT_NE(view_->Settle().Picture(), first_.Picture());
+  EXPECT_NE(view_->Key("b").Status(), first_.Status());     // cull: new renderer
+  view_->Key("r");                                          // camera home
+  EXPECT_NE(view_->Key("f").Status(), first_.Status());     // depth format: new renderer
+  view_->Key("s");
+  ExpectQuitKeyCloses();
+  const std::vector<std::string> lines = view_->FrameLines();
+  ASSERT_EQ(lines.size(), view_->seen());
+  ASSERT_EQ(lines.size(), 7u);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const bool expect_new = i == 0 || i == 3 || i == 5;
+    EXPECT_EQ(lines[i].find("(new renderer)") != std::string::npos, expect_new)
+        << "frame " << i << ": " << lines[i];
+  }
 }
 
 }  // namespace
