@@ -146,7 +146,11 @@ TEST(ABufferWorkspace, ReusedAcrossChangingFramesMatchesFreshFrames) {
 TEST(ABufferWorkspace, SecondFrameAllocatesNoMoreMemory) {
   // The same frame twice through one workspace and buffer: the workspace
   // keeps what it had and the buffer's arrays are reused, not reallocated.
-  const Step step = MakeStep(RandomScene(8, 5000, 140, 80, 4), 16);
+  // One thread: then the same thread slot runs every tile of both frames;
+  // with more, which slot's scratch and arenas a tile grows depends on the
+  // scheduling, so a slot idle in the first frame may grow in the second.
+  Step step = MakeStep(RandomScene(8, 5000, 140, 80, 4), 16);
+  step.options.threads = 1;
   ABufferWorkspace workspace;
   FragmentBuffer buffer;
   Stats first_stats;
