@@ -23,9 +23,31 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 using DI = hn::ScalableTag<std::int64_t>;
 
-void CoverageMaskRowSimd(const MaskRow& row, std::uint64_t* masks) {
+// The coverage bits of one pixel: the three edge values at its origin
+// (`at`) plus the table's per-sample offsets, x >= 0 tested as x > -1
+// (int64 has Gt, not Ge); bits past the pattern's samples are not cleared.
+HWY_INLINE std::uint64_t EdgeMask(const MaskTable& table, std::size_t samples,
+                                  const std::int64_t* at) {
   const DI di;
   const std::size_t lanes = hn::Lanes(di);
+  const auto minus_one = hn::Set(di, -1);
+  const auto v0 = hn::Set(di, at[0]);
+  const auto v1 = hn::Set(di, at[1]);
+  const auto v2 = hn::Set(di, at[2]);
+  std::uint64_t mask = 0;
+  for (std::size_t k = 0; k < samples; k += lanes) {
+    auto m = hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one);
+    m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
+    m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
+    std::uint8_t packed[8] = {};
+    hn::StoreMaskBits(di, m, packed);
+    // At most 8 lanes: the first byte holds them all.
+    mask |= static_cast<std::uint64_t>(packed[0]) << k;
+  }
+  return mask;
+}
+
+void CoverageMaskRowSimd(const MaskRow& row, std::uint64_t* masks) {
   const RasterTriangle& t = *row.triangle;
   const MaskTable& table = *row.table;
   const int bits = row.subpixel_bits;
@@ -36,22 +58,8 @@ void CoverageMaskRowSimd(const MaskRow& row, std::uint64_t* masks) {
     at[e] = EvaluateEdge(t.edges[e], std::int64_t{row.x0} << bits, std::int64_t{row.py} << bits);
     step[e] = -t.edges[e].dy * (std::int64_t{1} << bits);  // one pixel to the right
   }
-  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
   for (int px = row.x0; px <= row.x1; ++px) {
-    const auto v0 = hn::Set(di, at[0]);
-    const auto v1 = hn::Set(di, at[1]);
-    const auto v2 = hn::Set(di, at[2]);
-    std::uint64_t mask = 0;
-    for (std::size_t k = 0; k < samples; k += lanes) {
-      auto m = hn::Gt(hn::Add(v0, hn::LoadU(di, table.offset[0].data() + k)), minus_one);
-      m = hn::And(m, hn::Gt(hn::Add(v1, hn::LoadU(di, table.offset[1].data() + k)), minus_one));
-      m = hn::And(m, hn::Gt(hn::Add(v2, hn::LoadU(di, table.offset[2].data() + k)), minus_one));
-      std::uint8_t packed[8] = {};
-      hn::StoreMaskBits(di, m, packed);
-      // At most 8 lanes: the first byte holds them all.
-      mask |= static_cast<std::uint64_t>(packed[0]) << k;
-    }
-    masks[px - row.x0] = mask & keep;
+    masks[px - row.x0] = EdgeMask(table, samples, at) & keep;
     for (int e = 0; e < 3; ++e) at[e] += step[e];
   }
 }
@@ -74,6 +82,28 @@ HWY_INLINE hn::Vec<DF> LaneDepths(const DepthPixel& p, std::size_t k) {
   const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
   d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
   return hn::DemoteTo(df, d);
+}
+
+// The front test of lane group k of a pixel: covered samples whose depth d
+// is strictly nearer than the opaque depth o go into `front` (and their
+// depths into the running minimum `lo` and maximum `hi`; masked-off lanes
+// hold infinities, which never win over a non-empty front since the depths
+// are clamped to [0, 1]), covered ones neither nearer nor farther (equal,
+// NaN) into `undecided`.
+HWY_INLINE void FrontLanes(bool reversed, hn::Mask<DF> covered, hn::Vec<DF> d, hn::Vec<DF> o,
+                           std::size_t k, std::uint64_t& front, std::uint64_t& undecided,
+                           hn::Vec<DF>& lo, hn::Vec<DF>& hi) {
+  const DF df;
+  const auto closer = hn::And(covered, reversed ? hn::Gt(d, o) : hn::Lt(d, o));
+  const auto farther = reversed ? hn::Gt(o, d) : hn::Lt(o, d);
+  const auto open = hn::AndNot(hn::Or(closer, farther), covered);
+  std::uint8_t packed[8] = {};  // at most 8 lanes: the first byte holds them
+  hn::StoreMaskBits(df, closer, packed);
+  front |= static_cast<std::uint64_t>(packed[0]) << k;
+  hn::StoreMaskBits(df, open, packed);
+  undecided |= static_cast<std::uint64_t>(packed[0]) << k;
+  lo = hn::Min(lo, hn::IfThenElse(closer, d, hn::Set(df, HUGE_VALF)));
+  hi = hn::Max(hi, hn::IfThenElse(closer, d, hn::Set(df, -HUGE_VALF)));
 }
 
 void DepthTestSimd(const DepthPixel& p, float* depth, std::uint32_t* owner) {
@@ -124,17 +154,7 @@ void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& ou
     if (bits == 0) continue;
     const auto covered = hn::LoadMaskBits(df, &bits);
     const auto d = LaneDepths(p, k);
-    const auto o = hn::LoadU(df, opaque + k);
-    const auto closer = hn::And(covered, p.reversed ? hn::Gt(d, o) : hn::Lt(d, o));
-    const auto farther = p.reversed ? hn::Gt(o, d) : hn::Lt(o, d);
-    const auto open = hn::AndNot(hn::Or(closer, farther), covered);
-    std::uint8_t packed[8] = {};
-    hn::StoreMaskBits(df, closer, packed);
-    front |= static_cast<std::uint64_t>(packed[0]) << k;
-    hn::StoreMaskBits(df, open, packed);
-    undecided |= static_cast<std::uint64_t>(packed[0]) << k;
-    lo = hn::Min(lo, hn::IfThenElse(closer, d, inf));
-    hi = hn::Max(hi, hn::IfThenElse(closer, d, minus_inf));
+    FrontLanes(p.reversed, covered, d, hn::LoadU(df, opaque + k), k, front, undecided, lo, hi);
   }
   alignas(64) float lo_lanes[8], hi_lanes[8];
   hn::Store(lo, df, lo_lanes);
@@ -159,7 +179,6 @@ void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& ou
 // it from the table.
 template <bool kReversed, std::size_t kSamples>
 HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
-  const DI di;
   const DD dd;
   const DF df;
   constexpr std::size_t lanes = hn::MaxLanes(DD());
@@ -177,7 +196,6 @@ HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
     step_x[e] = -t.edges[e].dy * (std::int64_t{1} << bits);  // one pixel to the right
     step_y[e] = t.edges[e].dx * (std::int64_t{1} << bits);   // one pixel down
   }
-  const auto minus_one = hn::Set(di, -1);  // x >= 0 as x > -1: int64 has Gt, not Ge
   const auto x0 = hn::Set(dd, plane.x0), ddx = hn::Set(dd, plane.ddx), d0 = hn::Set(dd, plane.d0);
   const auto y0 = hn::Set(dd, plane.y0), ddy = hn::Set(dd, plane.ddy);
   const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
@@ -197,19 +215,7 @@ HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
     for (int px = b.x0; px <= b.x1; ++px, opaque += samples) {
       std::uint64_t mask = b.full_mask;
       if (!b.full) {
-        const auto v0 = hn::Set(di, at[0]);
-        const auto v1 = hn::Set(di, at[1]);
-        const auto v2 = hn::Set(di, at[2]);
-        mask = 0;
-        for (std::size_t k = 0; k < samples; k += lanes) {
-          auto m = hn::Gt(hn::Add(v0, hn::Load(di, table.offset[0].data() + k)), minus_one);
-          m = hn::And(m, hn::Gt(hn::Add(v1, hn::Load(di, table.offset[1].data() + k)), minus_one));
-          m = hn::And(m, hn::Gt(hn::Add(v2, hn::Load(di, table.offset[2].data() + k)), minus_one));
-          std::uint8_t packed[8] = {};
-          hn::StoreMaskBits(di, m, packed);
-          mask |= static_cast<std::uint64_t>(packed[0]) << k;
-        }
-        mask &= keep;
+        mask = EdgeMask(table, samples, at) & keep;
         for (int e = 0; e < 3; ++e) at[e] += step_x[e];
       }
       if (mask == 0) continue;
@@ -224,18 +230,8 @@ HWY_INLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
         const auto gx = hn::Mul(hn::Sub(hn::Add(vx, hn::Load(dd, offsets.x.data() + k)), x0), ddx);
         auto d = hn::Add(d0, hn::Add(gx, hn::Load(dd, gy + k)));
         d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
-        const auto depth = hn::DemoteTo(df, d);
-        const auto o = hn::LoadU(df, opaque + k);
-        const auto closer = hn::And(covered, kReversed ? hn::Gt(depth, o) : hn::Lt(depth, o));
-        const auto farther = kReversed ? hn::Gt(o, depth) : hn::Lt(o, depth);
-        const auto open = hn::AndNot(hn::Or(closer, farther), covered);
-        std::uint8_t packed[8] = {};
-        hn::StoreMaskBits(df, closer, packed);
-        front |= static_cast<std::uint64_t>(packed[0]) << k;
-        hn::StoreMaskBits(df, open, packed);
-        undecided |= static_cast<std::uint64_t>(packed[0]) << k;
-        lo = hn::Min(lo, hn::IfThenElse(closer, depth, inf));
-        hi = hn::Max(hi, hn::IfThenElse(closer, depth, minus_inf));
+        FrontLanes(kReversed, covered, hn::DemoteTo(df, d), hn::LoadU(df, opaque + k), k, front,
+                   undecided, lo, hi);
       }
       FrontPixel& p = out[n++];
       p.px = px;
