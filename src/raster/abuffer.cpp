@@ -101,9 +101,7 @@ std::size_t ABufferWorkspace::bytes() const {
                   m.threads.capacity() * sizeof(ThreadState) +
                   m.results.capacity() * sizeof(ABufferTileResult);
   for (const ChunkState& c : m.states) {
-    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
-         (c.bins.begin.capacity() + c.bins.refs.capacity()) * sizeof(std::uint32_t) +
-         c.bins.rects.capacity() * sizeof(TileSpan);
+    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) + c.bins.bytes();
   }
   for (const ThreadState& t : m.threads) {
     const ABufferScratch& s = t.scratch;

@@ -90,9 +90,7 @@ std::size_t TiledWorkspace::bytes() const {
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
                   m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
   for (const ChunkState& c : m.states) {
-    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
-         (c.bins.begin.capacity() + c.bins.refs.capacity()) * sizeof(std::uint32_t) +
-         c.bins.rects.capacity() * sizeof(TileSpan);
+    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) + c.bins.bytes();
   }
   return n;
 }

@@ -69,6 +69,12 @@ struct ChunkBins {
   /// replayed by the fill pass, so that the fill pass reads 16 bytes per
   /// triangle instead of a RasterTriangle (~280 bytes).
   std::vector<TileSpan> rects;
+
+  /// Bytes the bins hold (capacity, not use), for the workspaces' bytes().
+  std::size_t bytes() const {
+    return (begin.capacity() + refs.capacity() + row_begin.capacity()) * sizeof(std::uint32_t) +
+           large.capacity() * sizeof(LargeRef) + rects.capacity() * sizeof(TileSpan);
+  }
 };
 
 /// Fills `bins` for `triangles` (a count pass, a prefix sum, a fill pass).
