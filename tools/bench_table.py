@@ -11,9 +11,7 @@ sizes, memory bandwidth, the cull/shading/depth matrix and the clippers.
 With --readme, replaces the text between the performance markers of that
 file with a summary generated from the same numbers.
 """
-import json
 import os
-import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
