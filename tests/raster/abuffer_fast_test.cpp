@@ -28,6 +28,7 @@ namespace tessera::raster {
 namespace {
 
 using testing::ExpectSameLists;
+using testing::PatternSamples;
 using testing::RandomScene;
 
 TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
@@ -37,18 +38,9 @@ TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
   constexpr std::size_t kPad = detail::kDepthLanePad;
   for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
     for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
-      std::vector<std::int64_t> xs, ys;
-      const SamplePattern pattern = *SamplePattern::Standard(n);
-      for (const glm::dvec2& o : pattern.offsets) {
-        xs.push_back(detail::OffsetToFixed(o.x, 8));
-        ys.push_back(detail::OffsetToFixed(o.y, 8));
-      }
-      detail::SampleContext context;
-      context.format = format;
-      context.sample_x = &xs;
-      context.sample_y = &ys;
-      detail::SampleOffsets offsets;
-      detail::FillSampleOffsets(context, offsets);
+      const PatternSamples samples(n, format, 8);
+      const detail::SampleContext& context = samples.context;
+      const detail::SampleOffsets& offsets = samples.offsets;
       for (const std::int64_t target : detail::AvailableTargets()) {
         const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
         for (int trial = 0; trial < 200; ++trial) {
@@ -96,19 +88,9 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryTarget) {
   constexpr std::size_t kPad = detail::kDepthLanePad;
   for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
     for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
-      std::vector<std::int64_t> xs, ys;
-      const SamplePattern pattern = *SamplePattern::Standard(n);
-      for (const glm::dvec2& o : pattern.offsets) {
-        xs.push_back(detail::OffsetToFixed(o.x, 8));
-        ys.push_back(detail::OffsetToFixed(o.y, 8));
-      }
-      detail::SampleContext context;
-      context.format = format;
-      context.subpixel_bits = 8;
-      context.sample_x = &xs;
-      context.sample_y = &ys;
-      detail::SampleOffsets offsets;
-      detail::FillSampleOffsets(context, offsets);
+      const PatternSamples samples(n, format, 8);
+      const detail::SampleContext& context = samples.context;
+      const detail::SampleOffsets& offsets = samples.offsets;
       const std::uint64_t full = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
       for (const std::int64_t target : detail::AvailableTargets()) {
         const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
@@ -208,19 +190,9 @@ TEST(ABufferFast, OpaqueRectEqualsTheScalarReferenceOnEveryTarget) {
                          : c / (std::int64_t{1} << (8 - bits));
       };
       for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
-        std::vector<std::int64_t> xs, ys;
-        const SamplePattern pattern = *SamplePattern::Standard(n);
-        for (const glm::dvec2& o : pattern.offsets) {
-          xs.push_back(detail::OffsetToFixed(o.x, bits));
-          ys.push_back(detail::OffsetToFixed(o.y, bits));
-        }
-        detail::SampleContext context;
-        context.format = format;
-        context.subpixel_bits = bits;
-        context.sample_x = &xs;
-        context.sample_y = &ys;
-        detail::SampleOffsets offsets;
-        detail::FillSampleOffsets(context, offsets);
+        const PatternSamples samples(n, format, bits);
+        const detail::SampleContext& context = samples.context;
+        const detail::SampleOffsets& offsets = samples.offsets;
         for (const std::int64_t target : detail::AvailableTargets()) {
           const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
           for (int trial = 0; trial < 60; ++trial) {

@@ -7,14 +7,42 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "core/core.h"
+#include "raster/detail/abuffer.h"
+#include "raster/detail/fixed.h"
+#include "raster/detail/tile.h"
 #include "raster/test_oracle.h"
 #include "scene/scene.h"
 
 namespace tessera::raster::testing {
+
+/// The n samples of SamplePattern::Standard on a grid of `bits` sub-pixel
+/// bits, with the sample context and pixel offsets the A-buffer's kernels
+/// take. Not copyable: the context points into it.
+struct PatternSamples {
+  PatternSamples(int n, DepthFormat format, int bits) {
+    const SamplePattern pattern = *SamplePattern::Standard(n);
+    for (const glm::dvec2& o : pattern.offsets) {
+      x.push_back(detail::OffsetToFixed(o.x, bits));
+      y.push_back(detail::OffsetToFixed(o.y, bits));
+    }
+    context.format = format;
+    context.subpixel_bits = bits;
+    context.sample_x = &x;
+    context.sample_y = &y;
+    detail::FillSampleOffsets(context, offsets);
+  }
+  PatternSamples(const PatternSamples&) = delete;
+  PatternSamples& operator=(const PatternSamples&) = delete;
+
+  std::vector<std::int64_t> x, y;
+  detail::SampleContext context;
+  detail::SampleOffsets offsets;
+};
 
 // n random triangles over `instances` instances (odd ones transparent with
 // opacity 0.4), some of them crossing the near plane (clipped into fan
