@@ -360,6 +360,31 @@ scene::Scene LayerScene(std::uint64_t seed) {
   return s;
 }
 
+// One frame of `s` on each tile path, expected identical: the lists, the
+// opaque samples and the list and clip counters. The fast path runs through
+// `kept` when it is given (kept frame memory), the simple one through a fresh
+// workspace; the fast frame's lists and stats are left in `fast` and
+// `fast_stats` for the caller's checks of the scene.
+void ExpectPathsAgree(const scene::Scene& s, const RenderOptions& o, const std::string& what,
+                      FragmentBuffer& fast, Stats& fast_stats, ABufferWorkspace* kept = nullptr) {
+  const SamplePattern pattern = *SamplePattern::Standard(o.samples);
+  FragmentBuffer simple;
+  VisibilityBuffer fast_opaque, simple_opaque;
+  Stats simple_stats;
+  ABufferWorkspace fast_fresh, simple_fresh;
+  detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
+                                 detail::ABufferTilePath::kFast, fast_stats,
+                                 kept != nullptr ? *kept : fast_fresh);
+  detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
+                                 detail::ABufferTilePath::kSimple, simple_stats, simple_fresh);
+  ExpectSameLists(fast, simple, what);
+  testing::ExpectSameVisibility(fast_opaque, simple_opaque);
+  for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled",
+                          "abuffer.overflow_pixels", "triangles.clipped"}) {
+    ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
+  }
+}
+
 TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnLayersOfPixelSizedTriangles) {
   const std::vector<std::string> isas = testing::RunnableIsas();
   ASSERT_FALSE(isas.empty());
@@ -377,22 +402,11 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnLayersOfPixelSizedTriangles) {
           o.abuffer_budget = budget;
           o.tile_px = seed % 2 == 0 ? 40 : 64;
           o.threads = 2;
-          const SamplePattern pattern = *SamplePattern::Standard(samples);
-          FragmentBuffer fast, simple;
-          VisibilityBuffer fast_opaque, simple_opaque;
-          Stats fast_stats, simple_stats;
-          detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
-                                         detail::ABufferTilePath::kFast, fast_stats);
-          detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
-                                         detail::ABufferTilePath::kSimple, simple_stats);
           const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
                                    std::to_string(budget);
-          ExpectSameLists(fast, simple, what);
-          testing::ExpectSameVisibility(fast_opaque, simple_opaque);
-          for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled",
-                                  "abuffer.overflow_pixels"}) {
-            ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
-          }
+          FragmentBuffer fast;
+          Stats fast_stats;
+          ASSERT_NO_FATAL_FAILURE(ExpectPathsAgree(s, o, what, fast, fast_stats));
           // Every pixel sees the three layers; the clipped triangles and the
           // grids' shared edges add more, which a budget of 2 merges.
           EXPECT_GT(fast_stats.counts.at("triangles.clipped"), 0) << what;
@@ -431,24 +445,11 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
             o.abuffer_budget = budget;
             o.tile_px = tile;
             o.threads = 2;
-            const SamplePattern pattern = *SamplePattern::Standard(samples);
-            FragmentBuffer fast, simple;
-            VisibilityBuffer fast_opaque, simple_opaque;
-            Stats fast_stats, simple_stats;
-            detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
-                                           detail::ABufferTilePath::kFast, fast_stats, kept);
-            ABufferWorkspace fresh;
-            detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
-                                           detail::ABufferTilePath::kSimple, simple_stats,
-                                           fresh);
             const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
                                      std::to_string(budget) + " tile " + std::to_string(tile);
-            ExpectSameLists(fast, simple, what);
-            testing::ExpectSameVisibility(fast_opaque, simple_opaque);
-            for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled",
-                                    "abuffer.overflow_pixels", "triangles.clipped"}) {
-              ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
-            }
+            FragmentBuffer fast;
+            Stats fast_stats;
+            ASSERT_NO_FATAL_FAILURE(ExpectPathsAgree(s, o, what, fast, fast_stats, &kept));
             // The scenes exercise what they are meant to.
             EXPECT_GT(fast_stats.counts.at("triangles.clipped"), 0) << what;
             if (budget == 2) {
@@ -516,21 +517,11 @@ TEST(ABufferFast, FastOpaquePhaseEqualsTheSimpleOneOnTinyTriangles) {
         o.abuffer_budget = seed % 3 == 0 ? 2 : 32;
         o.tile_px = seed % 2 == 0 ? 40 : 64;
         o.threads = 2;
-        const SamplePattern pattern = *SamplePattern::Standard(samples);
-        FragmentBuffer fast, simple;
-        VisibilityBuffer fast_opaque, simple_opaque;
-        Stats fast_stats, simple_stats;
-        detail::RasterizeABufferOnPath(s, o, pattern, {&fast, &fast_opaque},
-                                       detail::ABufferTilePath::kFast, fast_stats);
-        detail::RasterizeABufferOnPath(s, o, pattern, {&simple, &simple_opaque},
-                                       detail::ABufferTilePath::kSimple, simple_stats);
         const std::string what =
             isa + " samples " + std::to_string(samples) + " depth " + std::string(ToString(depth));
-        ExpectSameLists(fast, simple, what);
-        testing::ExpectSameVisibility(fast_opaque, simple_opaque);
-        for (const char* key : {"abuffer.insertions", "abuffer.merged", "abuffer.culled"}) {
-          ASSERT_EQ(fast_stats.counts.at(key), simple_stats.counts.at(key)) << what << key;
-        }
+        FragmentBuffer fast;
+        Stats fast_stats;
+        ASSERT_NO_FATAL_FAILURE(ExpectPathsAgree(s, o, what, fast, fast_stats));
         // The scene has what it is meant to: pixels of several opaque
         // surfaces, and of one that covers all their samples.
         int shared = 0, whole = 0;
