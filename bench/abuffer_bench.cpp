@@ -2,7 +2,8 @@
 // 1920x1080: the A-buffer (coverage masks + fragment lists + resolve), the
 // MSAA z-buffer (N depth-tested samples per pixel + box-filter shade) and the
 // supersampled z-buffer (1 sample on a kx x ky larger image + the same box
-// filter, as the samples of an MSAA pixel), each shaded flat. Counters: frame
+// filter, as the samples of an MSAA pixel), each shaded flat, timed after
+// one untimed frame (the renderer and frame reused). Counters: frame
 // time split into raster_ms / resolve_ms (and raster_cpu_ms, the process's
 // CPU time per frame), memory per pixel (A-buffer lists
 // average and worst, z-buffer sample arrays), the process's peak RSS over the
@@ -207,6 +208,11 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   api::Frame frame;
   double raster_ms = 0, resolve_ms = 0, raster_cpu_ms = 0;
   ResetPeak();
+  // One frame before the timed ones: a renderer's first frame also grows
+  // the memory it keeps (its workspaces and the frame's buffers, touched
+  // page by page), which every later frame reuses. The timed frames are the
+  // ones a render loop sustains; peak memory includes the first.
+  renderer.Render(s, frame);
   for (auto _ : state) {
     Stats timing;
     {

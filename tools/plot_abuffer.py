@@ -188,7 +188,9 @@ def main(argv):
     lines += machine_lines(context, machine)
     lines += [f"- threads: {', '.join(map(str, threads))}; SIMD target: {', '.join(isas)}",
               "- 1920×1080, flat shading, one run per case (tools/bench: the median of its "
-              "repetitions); frame = "
+              "repetitions), each timing a frame after a first untimed one (the renderer and "
+              "frame reused, as a render loop does: the first frame also grows the memory they "
+              "keep); frame = "
               "raster + resolve (shading, box filter or A-buffer resolve)",
               "- error against the Embree all-hits truth (every surface along each sample's "
               "ray, composited front to back) at the method's own sample positions, on the same "
