@@ -42,7 +42,7 @@ TEST(AbufferExr, ChannelsCountCoverageAndFrontFragment) {
   for (int samples : {4, 16, 64}) {
     const FragmentBuffer b = RandomLists(7, 5, samples, 3u + samples);
     Image color{7, 5, std::vector<glm::vec4>(35, glm::vec4(0.5f, 0.25f, 1.0f, 1.0f))};
-    const auto path = dir / ("f" + std::to_string(samples) + ".exr");
+    const auto path = dir / (std::to_string(samples) + "_samples.exr");
     WriteExr(path, color, b);
     const ExrImage read = ReadExr(path);
     for (const char* name : {"R", "G", "B", "A", "Z", "primId", "meshId", "fragments",
