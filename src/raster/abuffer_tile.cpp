@@ -330,7 +330,9 @@ void ClearSamples(const ABufferContext& context, const TileRect& area, ABufferSc
   std::fill_n(s.owner.begin(), samples + kDepthLanePad, kNoHit);
 }
 
-// How many triangles ahead of the one running the opaque phase prefetches.
+// How many triangles ahead of the one running the opaque and transparent
+// phases prefetch (glass's transparent phase: tile CPU 812 -> 681-721 ms
+// with it, A/B in the same minutes).
 constexpr std::size_t kPrefetchAhead = 4;
 
 // Asks for all of a set-up triangle's cache lines (set-up triangles lie
@@ -469,8 +471,12 @@ void RasterizeABufferTile(const ABufferContext& context,
         }
         run.Opaque(opaque[k]);
       }
-      for (const std::uint32_t i : scratch.sub_tile_triangles[parts + part]) {
-        run.Transparent(i, result.list_counts);
+      const std::vector<std::uint32_t>& transparent = scratch.sub_tile_triangles[parts + part];
+      for (std::size_t k = 0; k < transparent.size(); ++k) {
+        if (k + kPrefetchAhead < transparent.size()) {
+          PrefetchTriangle(triangles[transparent[k + kPrefetchAhead]].triangle);
+        }
+        run.Transparent(transparent[k], result.list_counts);
       }
       for (int py = area.y0; py <= area.y1; ++py) {
         for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
