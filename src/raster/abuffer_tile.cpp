@@ -331,8 +331,8 @@ void ClearSamples(const ABufferContext& context, const TileRect& area, ABufferSc
 }
 
 // How many triangles ahead of the one running the opaque and transparent
-// phases prefetch (glass's transparent phase: tile CPU 812 -> 681-721 ms
-// with it, A/B in the same minutes).
+// phases prefetch (the transparent phase's on glass at 16 samples: tile CPU
+// 830-965 ms without, 681-812 ms with it, runs alternated under load).
 constexpr std::size_t kPrefetchAhead = 4;
 
 // Asks for all of a set-up triangle's cache lines (set-up triangles lie
