@@ -248,8 +248,9 @@ class FastRun : public ABufferRun {
   }
 
   // The fused kernel over pixels [x0, x1] × [y0, y1] of transparent
-  // triangle i, then a fragment per pixel with front samples: built in its
-  // list slot when the kernel decided every sample, else by the scalar fold.
+  // triangle i and the barycentrics of its pixels, then a fragment per pixel
+  // with front samples: built in its list slot when the kernel decided every
+  // sample, else by the scalar fold.
   void RunBlock(std::uint32_t i, FrontBlock& block, int x0, int x1, int y0, int y1,
                 ListCounts& counts) {
     block.x0 = x0;
@@ -259,7 +260,13 @@ class FastRun : public ABufferRun {
     block.opaque = s_.depth.data() + SampleBase(x0, y0);
     FrontPixel* pixels = s_.front_pixels.data();
     const int n = c_.depth.front_block(block, pixels);
+    if (n == 0) return;
+    const FrontBary bary{block.triangle, sc_.sample_x->data(), sc_.sample_y->data(),
+                         sc_.subpixel_bits};
+    c_.depth.front_bary(bary, pixels, n);
+    // The surface's ids and alpha read once, not once per fragment.
     const ABufferTriangle& tri = tris_[i];
+    const Fragment surface = SurfaceOf(tri);
     for (int k = 0; k < n; ++k) {
       const FrontPixel& p = pixels[k];
       const FrontSamples& front = p.front;
@@ -271,11 +278,11 @@ class FastRun : public ABufferRun {
         PixelList& list = List(p.px, p.py);
         if (list.arrival_order && list.count < c_.budget) {
           ++counts.insertions;
-          WriteFragment(tri, p, list.slots[list.count++]);
+          WriteFragment(surface, p, list.slots[list.count++]);
           continue;
         }
         Fragment f;
-        WriteFragment(tri, p, f);
+        WriteFragment(surface, p, f);
         Append(f, p.px, p.py, counts);
         continue;
       }
@@ -285,17 +292,18 @@ class FastRun : public ABufferRun {
     }
   }
 
-  // The fragment of a pixel whose samples the kernel decided: what
-  // FrontFragment folds (PerspectiveBary's operations for the two
-  // barycentrics kept, at the lowest front sample).
-  void WriteFragment(const ABufferTriangle& tri, const FrontPixel& p, Fragment& f) const {
+  // The fragment of a pixel whose samples the kernels decided: what
+  // FrontFragment folds (the barycentrics at the lowest front sample are
+  // FrontBaryFn's), every field written once.
+  static void WriteFragment(const Fragment& surface, const FrontPixel& p, Fragment& f) {
     f.depth = p.front.nearest;
     f.depth_far = p.front.farthest;
-    f.mesh_id = tri.mesh_id;
-    f.prim_id = tri.triangle->prim;
+    f.mesh_id = surface.mesh_id;
+    f.prim_id = surface.prim_id;
     f.coverage = p.front.front;
-    f.alpha = tri.alpha;
-    StoreBary(*tri.triangle, PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front)), f);
+    f.alpha = surface.alpha;
+    f.b1 = p.b1;
+    f.b2 = p.b2;
   }
 
   // The fused opaque kernel over the pixels `r` of the area.
