@@ -1,6 +1,7 @@
 // The A-buffer's fast tile path against its oracles, bit for bit: the SIMD
 // front test (detail/abuffer.h FrontSamples) and the fused transparent block
-// kernel (FrontBlock) against their scalar references on every target;
+// kernel (FrontBlock) against their scalar references on every target
+// (every box shape, its int32 coverage lanes up to their bound);
 // deferred insertion (AppendFragment, SettleList) against InsertFragment on
 // random fragment sequences; whole frames of the fast path
 // (RasterizeABufferTile) against the simple one (RasterizeABufferTileSimple)
@@ -11,8 +12,12 @@
 // opaque phase on scenes of pixel-sized triangles.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -82,92 +87,162 @@ TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
   }
 }
 
+// One call of the fused transparent kernel on a triangle and a box, with
+// opaque samples that are random, the triangle's own depth there (a tie) or
+// NaN; rows `stride` pixels apart, the buffer ending kDepthLanePad floats
+// after the box's last sample.
+struct BlockCase {
+  detail::RasterTriangle t;
+  detail::MaskTable table;
+  detail::FrontBlock block;
+  std::vector<float> opaque;
+};
+
+void PrepareBlock(const PatternSamples& samples, const detail::DepthKernel& kernel, int stride_px,
+                  std::mt19937_64& rng, BlockCase& c) {
+  const int n = static_cast<int>(samples.x.size());
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  detail::FillMaskTable(c.t, samples.context, c.table);
+  detail::FrontBlock& b = c.block;
+  b.triangle = &c.t;
+  b.table = &c.table;
+  b.offsets = &samples.offsets;
+  b.full_mask = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
+  b.subpixel_bits = samples.context.subpixel_bits;
+  b.reversed = samples.context.format == DepthFormat::kF32Reversed;
+  const int w = b.x1 - b.x0 + 1, h = b.y1 - b.y0 + 1;
+  b.opaque_row_stride = static_cast<std::size_t>(stride_px) * n;
+  c.opaque.assign(b.opaque_row_stride * (h - 1) + static_cast<std::size_t>(w) * n +
+                      detail::kDepthLanePad, 0.5f);
+  std::vector<float> depths(n + detail::kDepthLanePad);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const detail::DepthPixel p{&c.t.depth, &samples.offsets, b.x0 + x, b.y0 + y, b.full_mask,
+                                 b.reversed, 0};
+      kernel.depths(p, depths.data());
+      for (int k = 0; k < n; ++k) {
+        const std::uint64_t pick = rng() % 6;
+        c.opaque[y * b.opaque_row_stride + x * n + k] =
+            pick == 0 ? depths[k] : pick == 1 ? std::nanf("") : static_cast<float>(0.5 + 0.6 * u(rng));
+      }
+    }
+  }
+  b.opaque = c.opaque.data();
+}
+
+// The kernel's pixels are the reference's: the same pixels, masks and front
+// and undecided samples; nearest and farthest equal as values where the
+// front is not empty (+0 and -0 may differ: the fast path takes the scalar
+// loop for zero depths), bit for bit otherwise.
+void ExpectBlockMatches(const PatternSamples& samples, const detail::DepthKernel& kernel,
+                        const detail::FrontBlock& block, const std::string& where) {
+  std::vector<detail::FrontPixel> simd(detail::kFrontBlockPixels);
+  std::vector<detail::FrontPixel> reference(detail::kFrontBlockPixels);
+  const int count = kernel.front_block(block, simd.data());
+  ASSERT_EQ(count, detail::FrontBlockReference(samples.context, block, reference.data())) << where;
+  for (int i = 0; i < count; ++i) {
+    const detail::FrontPixel& a = simd[i];
+    const detail::FrontPixel& b = reference[i];
+    const std::string what = where + " pixel " + std::to_string(b.px) + "," + std::to_string(b.py);
+    ASSERT_EQ(a.px, b.px) << what;
+    ASSERT_EQ(a.py, b.py) << what;
+    ASSERT_EQ(a.mask, b.mask) << what;
+    ASSERT_EQ(a.front.front, b.front.front) << what;
+    ASSERT_EQ(a.front.undecided, b.front.undecided) << what;
+    if (b.front.front == 0) continue;
+    ASSERT_EQ(a.front.nearest, b.front.nearest) << what;
+    ASSERT_EQ(a.front.farthest, b.front.farthest) << what;
+    if (b.front.nearest != 0.0f) {
+      ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.nearest),
+                std::bit_cast<std::uint32_t>(b.front.nearest)) << what;
+    }
+    if (b.front.farthest != 0.0f) {
+      ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.farthest),
+                std::bit_cast<std::uint32_t>(b.front.farthest)) << what;
+    }
+  }
+}
+
+// A random triangle of vertices in [lo, hi] on the sub-pixel grid, in
+// positive order, with a random depth plane around the box at (x, y): one
+// that clamps to 0 or 1 (zero depths, equal depths) one time in nine, one
+// of zero slopes at -0 (negative zeros) one in eleven, NaN one in thirteen.
+bool RandomBlockTriangle(std::mt19937_64& rng, std::int64_t lo, std::int64_t hi, int trial,
+                         detail::RasterTriangle& t) {
+  std::uniform_int_distribution<std::int64_t> coord(lo, hi);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::array<detail::FixedPoint, 3> v;
+  for (auto& p : v) p = {coord(rng), coord(rng)};
+  if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) return false;
+  if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+  t.edges = detail::MakeTriangleEdges(v);
+  t.depth = {u(rng) * 20, u(rng) * 20, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
+             (trial % 9 == 0) ? 0.0 : 0.05 * u(rng)};
+  if (trial % 11 == 5) t.depth = {u(rng) * 20, u(rng) * 20, -0.0, 0.0, 0.0};
+  if (trial % 13 == 7) t.depth.ddx = std::nan("");
+  return true;
+}
+
+std::string Where(std::int64_t target, int n, const detail::FrontBlock& b) {
+  return "target " + std::to_string(target) + " n=" + std::to_string(n) + " box " +
+         std::to_string(b.x0) + ".." + std::to_string(b.x1) + " x " + std::to_string(b.y0) +
+         ".." + std::to_string(b.y1) + (b.full ? " full" : "");
+}
+
 TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryTarget) {
   std::mt19937_64 rng(91);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::uniform_int_distribution<std::int64_t> coord(-1500, 4500);  // 8-bit grid, ~20 px
-  constexpr std::size_t kPad = detail::kDepthLanePad;
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (int n = 1; n <= 64; n += n < 17 ? 1 : 7) {  // every count to 17, then some up to 64
+      const PatternSamples samples(n, format, 8);
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        for (int trial = 0; trial < 40; ++trial) {
+          BlockCase c;
+          // ~20 px on the 8-bit grid.
+          if (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) continue;
+          c.block.x0 = static_cast<int>(rng() % 20) - 4;
+          c.block.y0 = static_cast<int>(rng() % 20) - 4;
+          c.block.x1 = c.block.x0 + static_cast<int>(rng() % 8);
+          c.block.y1 = c.block.y0 + static_cast<int>(rng() % 8);
+          c.block.full = trial % 13 == 0;
+          const int w = c.block.x1 - c.block.x0 + 1;
+          PrepareBlock(samples, kernel, trial % 2 == 0 ? w : w + 3, rng, c);
+          ExpectBlockMatches(samples, kernel, c.block, Where(target, n, c.block));
+          if (HasFatalFailure()) return;
+        }
+      }
+    }
+  }
+}
+
+// The unrolled patterns lay several pixels into a vector (4 and 8 samples)
+// or a pixel into several: every box shape up to 8 x 8 and as wide as a
+// block may be (64 x 1), partly and fully covered, in both depth orders.
+TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryBoxShape) {
+  std::mt19937_64 rng(17);
   for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
     for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
       const PatternSamples samples(n, format, 8);
-      const detail::SampleContext& context = samples.context;
-      const detail::SampleOffsets& offsets = samples.offsets;
-      const std::uint64_t full = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
       for (const std::int64_t target : detail::AvailableTargets()) {
         const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
-        for (int trial = 0; trial < 60; ++trial) {
-          std::array<detail::FixedPoint, 3> v;
-          for (auto& p : v) p = {coord(rng), coord(rng)};
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
-          detail::RasterTriangle t;
-          t.edges = detail::MakeTriangleEdges(v);
-          // Planes past [0, 1] clamp to 0 or 1 (zero depths, equal depths).
-          t.depth = {u(rng) * 20, u(rng) * 20, 0.5 + 0.7 * u(rng), 0.05 * u(rng),
-                     (trial % 9 == 0) ? 0.0 : 0.05 * u(rng)};
-          detail::MaskTable table;
-          detail::FillMaskTable(t, context, table);
-          detail::FrontBlock block;
-          block.triangle = &t;
-          block.table = &table;
-          block.offsets = &offsets;
-          block.full_mask = full;
-          block.reversed = format == DepthFormat::kF32Reversed;
-          block.x0 = static_cast<int>(rng() % 20) - 4;
-          block.y0 = static_cast<int>(rng() % 20) - 4;
-          block.x1 = block.x0 + static_cast<int>(rng() % 8);
-          block.y1 = block.y0 + static_cast<int>(rng() % 8);
-          block.full = trial % 13 == 0;
-          const int w = block.x1 - block.x0 + 1, h = block.y1 - block.y0 + 1;
-          block.opaque_row_stride = static_cast<std::size_t>(w + 3) * n;
-          // Opaque samples: random, the triangle's own depth there (a tie)
-          // or NaN.
-          std::vector<float> opaque(block.opaque_row_stride * h + kPad, 0.5f);
-          std::vector<float> depths(n + kPad);
-          for (int y = 0; y < h; ++y) {
-            for (int x = 0; x < w; ++x) {
-              detail::DepthPixel p{&t.depth, &offsets, block.x0 + x, block.y0 + y, full,
-                                   block.reversed, 0};
-              kernel.depths(p, depths.data());
-              for (int k = 0; k < n; ++k) {
-                const std::uint64_t pick = rng() % 6;
-                opaque[y * block.opaque_row_stride + x * n + k] =
-                    pick == 0   ? depths[k]
-                    : pick == 1 ? std::nanf("")
-                                : static_cast<float>(0.5 + 0.6 * u(rng));
-              }
-            }
-          }
-          block.opaque = opaque.data();
-          std::vector<detail::FrontPixel> simd(detail::kFrontBlockPixels);
-          std::vector<detail::FrontPixel> reference(detail::kFrontBlockPixels);
-          const int count = kernel.front_block(block, simd.data());
-          ASSERT_EQ(count, detail::FrontBlockReference(context, block, reference.data()))
-              << "target " << target << " n=" << n;
-          for (int i = 0; i < count; ++i) {
-            const detail::FrontPixel& a = simd[i];
-            const detail::FrontPixel& b = reference[i];
-            const std::string what = "target " + std::to_string(target) + " n=" +
-                                     std::to_string(n) + " pixel " + std::to_string(b.px) + "," +
-                                     std::to_string(b.py);
-            ASSERT_EQ(a.px, b.px) << what;
-            ASSERT_EQ(a.py, b.py) << what;
-            ASSERT_EQ(a.mask, b.mask) << what;
-            ASSERT_EQ(a.front.front, b.front.front) << what;
-            ASSERT_EQ(a.front.undecided, b.front.undecided) << what;
-            if (b.front.front == 0) continue;
-            // Equal as values (+0 and -0 may differ: the fast path takes the
-            // scalar loop for zero depths), bit for bit otherwise.
-            ASSERT_EQ(a.front.nearest, b.front.nearest) << what;
-            ASSERT_EQ(a.front.farthest, b.front.farthest) << what;
-            if (b.front.nearest != 0.0f) {
-              ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.nearest),
-                        std::bit_cast<std::uint32_t>(b.front.nearest)) << what;
-            }
-            if (b.front.farthest != 0.0f) {
-              ASSERT_EQ(std::bit_cast<std::uint32_t>(a.front.farthest),
-                        std::bit_cast<std::uint32_t>(b.front.farthest)) << what;
-            }
+        std::vector<std::array<int, 2>> shapes = {{64, 1}, {32, 2}, {1, 64}, {2, 32}};
+        for (int w = 1; w <= 8; ++w) {
+          for (int h = 1; h <= 8; ++h) shapes.push_back({w, h});
+        }
+        int trial = 0;
+        for (const auto& [w, h] : shapes) {
+          for (const bool full : {false, true}) {
+            BlockCase c;
+            while (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) ++trial;
+            ++trial;
+            c.block.x0 = static_cast<int>(rng() % 16) - 4;
+            c.block.y0 = static_cast<int>(rng() % 16) - 4;
+            c.block.x1 = c.block.x0 + w - 1;
+            c.block.y1 = c.block.y0 + h - 1;
+            c.block.full = full;
+            PrepareBlock(samples, kernel, w + static_cast<int>(rng() % 2), rng, c);
+            ExpectBlockMatches(samples, kernel, c.block, Where(target, n, c.block));
+            if (HasFatalFailure()) return;
           }
         }
       }
@@ -240,6 +315,74 @@ TEST(ABufferFast, FrontBaryEqualsTheScalarReferenceOnEveryTarget) {
             }
           }
         }
+      }
+    }
+  }
+}
+
+// The largest biased edge value over the samples of the box, by brute force.
+std::int64_t LargestEdgeValue(const detail::FrontBlock& b, const PatternSamples& samples) {
+  std::int64_t largest = 0;
+  const int bits = b.subpixel_bits;
+  for (int py = b.y0; py <= b.y1; ++py) {
+    for (int px = b.x0; px <= b.x1; ++px) {
+      for (std::size_t s = 0; s < samples.x.size(); ++s) {
+        const std::int64_t sx = detail::SampleToFixed(px, samples.x[s], bits);
+        const std::int64_t sy = detail::SampleToFixed(py, samples.y[s], bits);
+        for (const detail::Edge& e : b.triangle->edges) {
+          const std::int64_t v = detail::EvaluateEdge(e, sx, sy) + e.bias;
+          largest = std::max(largest, v < 0 ? -v : v);
+        }
+      }
+    }
+  }
+  return largest;
+}
+
+// Triangles whose edge values over the box reach 2^31: where
+// FrontBlockFitsInt32 allows the int32 lanes it is right (by brute force)
+// and they agree with the reference with values beyond 2^30; where it does
+// not, the int64 lanes do. Sub-pixel grids of 4, 8 and 16 bits.
+TEST(ABufferFast, FusedBlockKernelNarrowLanesHoldUpToTheirBound) {
+  std::mt19937_64 rng(5);
+  constexpr std::int64_t kInt32Max = std::numeric_limits<std::int32_t>::max();
+  for (const int bits : {4, 8, 16}) {
+    for (const int n : {4, 8, 16, 5}) {
+      const PatternSamples samples(n, DepthFormat::kF32Reversed, bits);
+      // Edge values of about 2^32 over the box: twice the area of a
+      // triangle of side 1.5·2^16 units, or on a 16-bit grid (where a
+      // pixel is 2^16 units) an edge of 2^13 units times 8 pixels.
+      const std::int64_t side = std::int64_t{3} << (bits == 16 ? 11 : 15);
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        int narrow = 0, wide = 0;
+        std::int64_t largest_narrow = 0;
+        for (int trial = 0; trial < 300; ++trial) {
+          BlockCase c;
+          if (!RandomBlockTriangle(rng, 0, side, trial, c.t)) continue;
+          // A box anywhere over the triangle's pixels, and a little past them.
+          const int pixels = static_cast<int>(side >> bits);
+          c.block.x0 = static_cast<int>(rng() % static_cast<std::uint64_t>(pixels + 8)) - 4;
+          c.block.y0 = static_cast<int>(rng() % static_cast<std::uint64_t>(pixels + 8)) - 4;
+          c.block.x1 = c.block.x0 + static_cast<int>(rng() % 8);
+          c.block.y1 = c.block.y0 + static_cast<int>(rng() % 8);
+          c.t.depth.x0 += c.block.x0;  // the plane's depths around the box
+          c.t.depth.y0 += c.block.y0;
+          PrepareBlock(samples, kernel, c.block.x1 - c.block.x0 + 1, rng, c);
+          const std::int64_t largest = LargestEdgeValue(c.block, samples);
+          if (detail::FrontBlockFitsInt32(c.block)) {
+            ASSERT_LE(largest, kInt32Max) << Where(target, n, c.block);
+            ++narrow;
+            largest_narrow = std::max(largest_narrow, largest);
+          } else {
+            ++wide;
+          }
+          ExpectBlockMatches(samples, kernel, c.block, Where(target, n, c.block));
+          if (HasFatalFailure()) return;
+        }
+        EXPECT_GT(narrow, 20) << "bits " << bits << " n=" << n;
+        EXPECT_GT(wide, 20) << "bits " << bits << " n=" << n;
+        EXPECT_GT(largest_narrow, kInt32Max / 2) << "bits " << bits << " n=" << n;
       }
     }
   }

@@ -21,11 +21,13 @@
 namespace tessera::raster::testing {
 
 /// The n samples of SamplePattern::Standard on a grid of `bits` sub-pixel
-/// bits, with the sample context and pixel offsets the A-buffer's kernels
-/// take. Not copyable: the context points into it.
+/// bits (for a count it has no pattern of, the first n of its 64), with the
+/// sample context and pixel offsets the A-buffer's kernels take. Not
+/// copyable: the context points into it.
 struct PatternSamples {
   PatternSamples(int n, DepthFormat format, int bits) {
-    const SamplePattern pattern = *SamplePattern::Standard(n);
+    SamplePattern pattern = SamplePattern::Standard(n).value_or(*SamplePattern::Standard(64));
+    pattern.offsets.resize(static_cast<std::size_t>(n));
     for (const glm::dvec2& o : pattern.offsets) {
       x.push_back(detail::OffsetToFixed(o.x, bits));
       y.push_back(detail::OffsetToFixed(o.y, bits));

@@ -21,10 +21,20 @@ namespace tessera::raster::detail {
 /// <= 2^47 in magnitude, and the sum with the edge value at the pixel origin
 /// is the sample's biased edge value, which fits int64 (detail/fixed.h).
 /// Entries past the pattern's count are 0; their mask bits are cleared.
+///
+/// lanes32 is the fused transparent kernel's int32 form (FrontBlockFn):
+/// lane j holds offset[e][j % samples] + (j / samples)·(−dy·2^bits), the
+/// offset of sample j % samples of the (j / samples)-th pixel to the right,
+/// modulo 2^32 (exact where FrontBlockFitsInt32 says so), for
+/// j < max(samples, 16): a vector of lanes holds one pixel of a wide
+/// pattern or several pixels of a narrow one. reach[e] is the largest
+/// |offset[e][s]|, which bounds the edge values over a box.
 struct MaskTable {
-  static constexpr int kPadded = kMaxFragmentSamples + 8;  // + widest lane count
+  static constexpr int kPadded = kMaxFragmentSamples + 16;  // + widest lane count (floats)
   int samples = 0;
   alignas(64) std::array<std::array<std::int64_t, kPadded>, 3> offset{};
+  alignas(64) std::array<std::array<std::int32_t, kMaxFragmentSamples>, 3> lanes32{};
+  std::array<std::int64_t, 3> reach{};
 };
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table);
@@ -79,8 +89,9 @@ struct DepthPixel {
 };
 
 /// Entries past the pattern's count that a depth kernel may load and store
-/// back unchanged: one lane group less one, at most 8 doubles per vector.
-inline constexpr std::size_t kDepthLanePad = 8;
+/// back unchanged: one lane group less one, at most 8 doubles or 16 floats
+/// per vector (the fused transparent kernel loads whole float vectors).
+inline constexpr std::size_t kDepthLanePad = 16;
 
 /// The opaque pass's strict depth test: for s in mask where the sample's
 /// depth is closer than depth[s], depth[s] = it and owner[s] = id. depth and
@@ -139,7 +150,8 @@ struct FrontPixel {
 };
 
 /// Writes the block's pixels with a non-empty mask, row-major, to out
-/// (kFrontBlockPixels entries); returns how many.
+/// (kFrontBlockPixels entries); returns how many. A pixel without front
+/// samples may carry any nearest and farthest.
 using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
 
 /// The barycentrics a transparent fragment keeps (Fragment::b1, b2) for the
@@ -157,6 +169,12 @@ struct FrontBary {
 };
 /// pixels[0, n), n <= kFrontBlockPixels.
 using FrontBaryFn = void (*)(const FrontBary& bary, FrontPixel* pixels, int n);
+
+/// Whether every biased edge value at every sample of the block's pixels
+/// fits int32 (the kernel's narrow coverage lanes); from the edge values at
+/// the box's corners and MaskTable::reach, so it may say no to some boxes
+/// whose values do fit.
+bool FrontBlockFitsInt32(const FrontBlock& block);
 
 /// The opaque phase of the fast tile path for one triangle over a rectangle
 /// of pixels, in one call (an f32 depth format): per pixel, row-major, the
