@@ -85,8 +85,6 @@ struct ABufferWorkspace::State {
   std::vector<ChunkState> states;    // per chunk, chunks.size() of them in use
   std::vector<ThreadState> threads;  // per arena slot
   std::vector<ABufferTileResult> results;  // per tile
-  std::vector<const Fragment*> cursor;     // the gather's, per tile column
-  std::vector<std::size_t> cursor_pixel;
 };
 
 ABufferWorkspace::ABufferWorkspace() : state_(std::make_unique<State>()) {}
@@ -111,7 +109,8 @@ std::size_t ABufferWorkspace::bytes() const {
          t.list.capacity() * sizeof(ABufferTriangle);
   }
   for (const ABufferTileResult& r : m.results) {
-    n += r.counts.capacity() * sizeof(std::uint32_t) + r.approximated.capacity();
+    n += (r.counts.capacity() + r.starts.capacity()) * sizeof(std::uint32_t) +
+         r.approximated.capacity();
   }
   return n;
 }
@@ -280,32 +279,36 @@ void RunTile(const ABufferFrame& f, const ABufferContext& context, int tile) {
 }
 
 // Appends the lists of tile row `row` to the frame's, in pixel order, one
-// tile row span at a time, with each pixel's offset (the lists arrive in
-// pixel order, so the offset is the array's size then), and sums the row's
-// counts in tile order.
+// run of lists contiguous in their tile's fragments at a time (a tile row
+// span, or its part in one sub-tile), with each pixel's offset (the lists
+// arrive in pixel order, so the offset is the array's size then), and sums
+// the row's counts in tile order.
 void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, FragmentBuffer& out,
                    FrameListCounts& total) {
   const std::size_t first_tile = static_cast<std::size_t>(row) * g.tiles_x;
   const ABufferTileResult* results = m.results.data() + first_tile;
-  m.cursor.resize(static_cast<std::size_t>(g.tiles_x));
-  m.cursor_pixel.assign(static_cast<std::size_t>(g.tiles_x), 0);
-  for (int tx = 0; tx < g.tiles_x; ++tx) m.cursor[tx] = results[tx].fragments;
   for (int y = results[0].y0; y <= results[0].y1; ++y) {
     for (int tx = 0; tx < g.tiles_x; ++tx) {
       const ABufferTileResult& r = results[tx];
-      std::size_t& pixel = m.cursor_pixel[tx];
+      std::size_t pixel = static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0 + 1);
       std::size_t offset = out.fragments.size();
+      const Fragment* run = r.fragments + r.starts[pixel];  // not yet appended
+      const Fragment* run_end = run;
       for (int x = r.x0; x <= r.x1; ++x, ++pixel) {
         const std::uint32_t count = r.counts[pixel];
+        const Fragment* list = r.fragments + r.starts[pixel];
+        if (list != run_end) {
+          out.fragments.insert(out.fragments.end(), run, run_end);
+          run = list;
+        }
+        run_end = list + count;
         out.first[out.PixelIndex(x, y)] = static_cast<std::uint32_t>(offset);
         out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
         total.worst = std::max(total.worst, count);
         total.overflow_pixels += r.approximated[pixel];
         offset += count;
       }
-      const std::size_t n = offset - out.fragments.size();
-      out.fragments.insert(out.fragments.end(), m.cursor[tx], m.cursor[tx] + n);
-      m.cursor[tx] += n;
+      out.fragments.insert(out.fragments.end(), run, run_end);
     }
   }
   for (int tx = 0; tx < g.tiles_x; ++tx) {

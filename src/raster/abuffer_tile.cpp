@@ -21,6 +21,8 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <new>
 #include <vector>
 
 #include "raster/detail/abuffer_run.h"
@@ -357,16 +359,19 @@ void PrefetchTriangle(const RasterTriangle* t) {
 // kABufferSubTilePx, row-major): lists [0, parts) hold the opaque ones,
 // [parts, 2 parts) the transparent ones, each in submission order. One read
 // of each triangle's box per tile (most often a cache miss), not one per
-// sub-tile.
+// sub-tile. Returns the pixels of the boxes inside the tile, summed: a
+// triangle adds at most one fragment to each of them.
 // How many triangles ahead SortIntoSubTiles prefetches the box of.
 constexpr std::uint32_t kSortAhead = 8;
 
-void SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
-                      int columns, int rows, std::vector<std::vector<std::uint32_t>>& lists) {
+std::size_t SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
+                             int columns, int rows,
+                             std::vector<std::vector<std::uint32_t>>& lists) {
   constexpr int kSub = kABufferSubTilePx;
   const std::size_t parts = static_cast<std::size_t>(columns) * rows;
   if (lists.size() < 2 * parts) lists.resize(2 * parts);
   for (std::vector<std::uint32_t>& list : lists) list.clear();
+  std::size_t box_pixels = 0;
   for (std::uint32_t i = 0; i < triangles.size(); ++i) {
     if (i + kSortAhead < triangles.size()) {
       __builtin_prefetch(&triangles[i + kSortAhead].triangle->px_min);
@@ -375,12 +380,44 @@ void SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileR
     const int x0 = std::max(t.px_min, tile.x0), x1 = std::min(t.px_max, tile.x1);
     const int y0 = std::max(t.py_min, tile.y0), y1 = std::min(t.py_max, tile.y1);
     if (x0 > x1 || y0 > y1) continue;
+    box_pixels += static_cast<std::size_t>(x1 - x0 + 1) * (y1 - y0 + 1);
     const std::size_t first = triangles[i].alpha >= 1.0f ? 0 : parts;
     for (int row = (y0 - tile.y0) / kSub; row <= (y1 - tile.y0) / kSub; ++row) {
       for (int column = (x0 - tile.x0) / kSub; column <= (x1 - tile.x0) / kSub; ++column) {
         lists[first + static_cast<std::size_t>(row) * columns + column].push_back(i);
       }
     }
+  }
+  return box_pixels;
+}
+
+// The sub-tile's lists emptied, each in arrival order (its slots stay).
+void ResetLists(std::size_t pixels, ABufferScratch& s) {
+  for (std::size_t p = 0; p < pixels; ++p) {
+    PixelList& list = s.lists[p];
+    list.count = 0;
+    list.approximated = false;
+    list.arrival_order = true;
+  }
+}
+
+// The finished lists of row py of the sub-tile `area` (its lists in
+// scratch.lists) written to the tile's fragments at out + written, with
+// their counts, starts and flags: while the row's lists are still in the
+// L1 cache, instead of a second pass over the whole tile's pool.
+void EmitRow(const TileRect& tile, const TileRect& area, int py, const ABufferScratch& s,
+             Fragment* out, std::size_t& written, ABufferTileResult& result) {
+  const PixelList* lists = s.lists.data() + static_cast<std::size_t>(py - area.y0) * area.width();
+  const std::size_t first =
+      static_cast<std::size_t>(py - tile.y0) * tile.width() + (area.x0 - tile.x0);
+  for (int k = 0; k < area.width(); ++k) {
+    const PixelList& list = lists[k];
+    const auto count = static_cast<std::size_t>(list.count);
+    result.counts[first + k] = static_cast<std::uint32_t>(count);
+    result.starts[first + k] = static_cast<std::uint32_t>(written);
+    result.approximated[first + k] = list.approximated ? 1 : 0;
+    std::copy_n(list.slots, count, out + written);
+    written += count;
   }
 }
 
@@ -399,25 +436,29 @@ void AdviseHugePages(const void* data, std::size_t bytes) {
 #endif
 }
 
+void FragmentArena::Free::operator()(Fragment* p) const { std::free(p); }
+
 Fragment* FragmentArena::Reserve(std::size_t n) {
   // 2^20 fragments (40 MiB of address space, touched only as filled) hold
   // a few hundred tiles of ordinary depth complexity.
   constexpr std::size_t kChunk = std::size_t{1} << 20;
   while (current_ < chunks_.size() &&
-         chunks_[current_].capacity() - chunks_[current_].size() < n) {
+         chunks_[current_].capacity - chunks_[current_].size < n) {
     ++current_;
   }
   if (current_ == chunks_.size()) {
-    std::vector<Fragment>& chunk = chunks_.emplace_back();
-    chunk.reserve(std::max(kChunk, n));
-    AdviseHugePages(chunk.data(), chunk.capacity() * sizeof(Fragment));
+    Chunk& chunk = chunks_.emplace_back();
+    chunk.capacity = std::max(kChunk, n);
+    chunk.data.reset(static_cast<Fragment*>(std::malloc(chunk.capacity * sizeof(Fragment))));
+    if (!chunk.data) throw std::bad_alloc();
+    AdviseHugePages(chunk.data.get(), chunk.capacity * sizeof(Fragment));
   }
-  return chunks_[current_].data() + chunks_[current_].size();
+  return chunks_[current_].data.get() + chunks_[current_].size;
 }
 
-void PrepareScratch(const ABufferContext& context, const TileRect& tile, std::size_t sample_pixels,
-                    ABufferScratch& s) {
-  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
+void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
+                    std::size_t sample_pixels, ABufferScratch& s) {
+  const std::size_t pixels = list_pixels;
   const std::size_t samples = sample_pixels * context.sample->sample_x->size();
   s.depth.assign(samples + kDepthLanePad, ClearDepth(context.sample->format));
   s.owner.assign(samples + kDepthLanePad, kNoHit);
@@ -432,20 +473,24 @@ void PrepareScratch(const ABufferContext& context, const TileRect& tile, std::si
 
 void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result) {
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
-  result.counts.assign(pixels, 0);
-  result.approximated.assign(pixels, 0);
+  result.counts.resize(pixels);
+  result.starts.resize(pixels);
+  result.approximated.resize(pixels);
   std::size_t total = 0;
   for (std::size_t p = 0; p < pixels; ++p) {
     const PixelList& list = scratch.lists[p];
     result.counts[p] = static_cast<std::uint32_t>(list.count);
+    result.starts[p] = static_cast<std::uint32_t>(total);
     result.approximated[p] = list.approximated ? 1 : 0;
     total += static_cast<std::size_t>(list.count);
   }
-  result.fragments = scratch.arena.Reserve(total);
+  Fragment* out = scratch.arena.Reserve(total);
+  result.fragments = out;
   for (std::size_t p = 0; p < pixels; ++p) {
     const PixelList& list = scratch.lists[p];
-    scratch.arena.Append(list.slots, static_cast<std::size_t>(list.count));
+    out = std::copy_n(list.slots, list.count, out);
   }
+  scratch.arena.Commit(total);
   result.pool_bytes = pixels * scratch.replay.size() * sizeof(Fragment) +
                       scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
 }
@@ -455,12 +500,23 @@ void RasterizeABufferTile(const ABufferContext& context,
                           ABufferTileResult& result) {
   const TileRect tile{result.x0, result.y0, result.x1, result.y1};
   constexpr int kSub = kABufferSubTilePx;
-  PrepareScratch(context, tile, static_cast<std::size_t>(kSub) * kSub, scratch);
+  const auto sub_pixels = static_cast<std::size_t>(kSub) * kSub;
+  PrepareScratch(context, sub_pixels, sub_pixels, scratch);
   scratch.front_pixels.resize(kFrontBlockPixels);
-  for (PixelList& list : scratch.lists) list.arrival_order = true;
   const int columns = (tile.width() + kSub - 1) / kSub;
   const int rows = (tile.height() + kSub - 1) / kSub;
-  SortIntoSubTiles(triangles, tile, columns, rows, scratch.sub_tile_triangles);
+  const std::size_t box_pixels =
+      SortIntoSubTiles(triangles, tile, columns, rows, scratch.sub_tile_triangles);
+  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
+  result.counts.resize(pixels);
+  result.starts.resize(pixels);
+  result.approximated.resize(pixels);
+  // No list ends longer than the budget, nor holds more fragments than the
+  // boxes that cover its pixel.
+  Fragment* out =
+      scratch.arena.Reserve(std::min(box_pixels, pixels * static_cast<std::size_t>(context.budget)));
+  result.fragments = out;
+  std::size_t written = 0;
   const std::size_t parts = static_cast<std::size_t>(columns) * rows;
   for (int row = 0; row < rows; ++row) {
     for (int column = 0; column < columns; ++column) {
@@ -468,7 +524,8 @@ void RasterizeABufferTile(const ABufferContext& context,
       const TileRect area{x0, y0, std::min(x0 + kSub - 1, tile.x1),
                           std::min(y0 + kSub - 1, tile.y1)};
       ClearSamples(context, area, scratch);
-      FastRun run(context, triangles, scratch, tile, area);
+      ResetLists(static_cast<std::size_t>(area.width()) * area.height(), scratch);
+      FastRun run(context, triangles, scratch, area, area);
       // RunPhases over the sub-tile's triangles: the same phases in the
       // same order, without the ones that miss it.
       const std::size_t part = static_cast<std::size_t>(row) * columns + column;
@@ -488,10 +545,13 @@ void RasterizeABufferTile(const ABufferContext& context,
       }
       for (int py = area.y0; py <= area.y1; ++py) {
         for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
+        EmitRow(tile, area, py, scratch, out, written, result);
       }
     }
   }
-  CopyOutLists(tile, scratch, result);
+  scratch.arena.Commit(written);
+  result.pool_bytes = sub_pixels * scratch.replay.size() * sizeof(Fragment) +
+                      scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
 }
 
 }  // namespace tessera::raster::detail

@@ -45,7 +45,8 @@ void RasterizeABufferTileSimple(const ABufferContext& context,
                                 const std::vector<ABufferTriangle>& triangles,
                                 ABufferScratch& scratch, ABufferTileResult& result) {
   const TileRect tile{result.x0, result.y0, result.x1, result.y1};
-  PrepareScratch(context, tile, static_cast<std::size_t>(tile.width()) * tile.height(), scratch);
+  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
+  PrepareScratch(context, pixels, pixels, scratch);
   TileRun run(context, triangles, scratch, tile);
   RunPhases(run, triangles, tile, result.list_counts);
   CopyOutLists(tile, scratch, result);

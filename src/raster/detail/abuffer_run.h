@@ -17,9 +17,10 @@
 
 namespace tessera::raster::detail {
 
-/// One tile's run over the lists of `tile` and the per-sample depth and
-/// owner of `area` (all of `tile` on the plain path, one sub-tile on the
-/// fast path). The tile paths derive from it and add the transparent phase.
+/// One tile's run over the lists of `tile` (the pixels scratch.lists holds)
+/// and the per-sample depth and owner of `area`: both the whole tile on the
+/// plain path, both one sub-tile on the fast path. The tile paths derive
+/// from it and add the transparent phase.
 class ABufferRun {
  public:
   ABufferRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,

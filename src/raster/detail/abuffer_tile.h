@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/core.h"
@@ -59,27 +60,37 @@ void AdviseHugePages(const void* data, std::size_t bytes);
 /// are gathered: chunks of reserved memory (advised for huge pages) that are
 /// appended to and never moved, so tile results point into them; Reset
 /// empties them for the next band and keeps the memory (touched once).
+/// A tile writes its fragments in place: Reserve gives room for at most n
+/// in one chunk, Commit keeps the first ones written there.
 class FragmentArena {
  public:
   /// Room for n more fragments in one chunk; returns where they will go.
   Fragment* Reserve(std::size_t n);
-  /// Appends n fragments (within the last Reserve).
-  void Append(const Fragment* data, std::size_t n) {
-    chunks_[current_].insert(chunks_[current_].end(), data, data + n);
-  }
+  /// The first n of the last Reserve's fragments, written, are the arena's.
+  void Commit(std::size_t n) { chunks_[current_].size += n; }
   void Reset() {
-    for (std::vector<Fragment>& chunk : chunks_) chunk.clear();
+    for (Chunk& chunk : chunks_) chunk.size = 0;
     current_ = 0;
   }
   /// Bytes the arena holds (capacity).
   std::size_t bytes() const {
     std::size_t n = 0;
-    for (const std::vector<Fragment>& chunk : chunks_) n += chunk.capacity() * sizeof(Fragment);
+    for (const Chunk& chunk : chunks_) n += chunk.capacity * sizeof(Fragment);
     return n;
   }
 
  private:
-  std::vector<std::vector<Fragment>> chunks_;
+  // Fragment is an implicit-lifetime type: malloc's memory holds its
+  // objects, and pages not written are never touched (a vector would
+  // initialize its elements).
+  struct Free {
+    void operator()(Fragment* p) const;
+  };
+  struct Chunk {
+    std::unique_ptr<Fragment[], Free> data;
+    std::size_t size = 0, capacity = 0;
+  };
+  std::vector<Chunk> chunks_;
   std::size_t current_ = 0;  // the chunk being appended to
 };
 
@@ -92,6 +103,8 @@ struct ABufferScratch {
   std::vector<float> depth;
   std::vector<std::uint32_t> owner;  ///< index into the tile's triangles, or kNoHit
   std::vector<float> lane_depths;    ///< one pixel's sample depths (DepthsFn)
+  /// The lists' slots, budget + 1 per pixel: the whole tile's on the plain
+  /// path, one sub-tile's (reused by each) on the fast path.
   std::vector<Fragment> pool;
   std::vector<PixelList> lists;
   std::vector<Fragment> replay;  ///< budget + 1 fragments for SettleList
@@ -107,7 +120,11 @@ struct ABufferScratch {
 struct ABufferTileResult {
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
   std::vector<std::uint32_t> counts;    ///< fragments per pixel
-  const Fragment* fragments = nullptr;  ///< the pixels' lists, concatenated (in an arena)
+  /// Where each pixel's list starts in `fragments` (in an arena): the lists
+  /// are in the order the tile finished them (row-major per sub-tile on the
+  /// fast path), so a tile row's lists are a few contiguous runs.
+  std::vector<std::uint32_t> starts;
+  const Fragment* fragments = nullptr;
   std::vector<std::uint8_t> approximated;
   ListCounts list_counts;
   /// The tile's working set (its pool slots and sample buffers): what the
@@ -200,14 +217,14 @@ inline glm::dvec3 BaryAt(const RasterTriangle& t, const SamplePoint& p) {
                          EvaluateEdge(t.edges[2], p.x, p.y));
 }
 
-/// The tile's lists (one per pixel, `budget` + 1 slots each) emptied, the
-/// row of masks sized; the per-sample depth and owner cleared for
-/// `sample_pixels` pixels.
-void PrepareScratch(const ABufferContext& context, const TileRect& tile, std::size_t sample_pixels,
-                    ABufferScratch& scratch);
+/// `list_pixels` lists of `budget` + 1 slots each emptied, the row of masks
+/// sized; the per-sample depth and owner cleared for `sample_pixels` pixels.
+void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
+                    std::size_t sample_pixels, ABufferScratch& scratch);
 
-/// Copies the tile's lists, pixels in row-major order, into the thread's
-/// arena and fills `result` (counts, flags, pool bytes).
+/// Copies the tile's lists (scratch.lists holds the whole tile's), pixels in
+/// row-major order, into the thread's arena and fills `result` (counts,
+/// starts, flags, pool bytes).
 void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result);
 
 }  // namespace tessera::raster::detail
