@@ -77,14 +77,21 @@ void MergeFragment(DepthFormat format, Fragment& a, const Fragment& b) {
 
 void InsertFragment(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
                     PixelList& list, ListCounts& counts) {
-  ++counts.insertions;
   Fragment* s = list.slots;
   for (int i = 0; i < list.count; ++i) {
     if (!SameSurface(s[i], f)) continue;
+    ++counts.insertions;
     MergeFragment(format, s[i], f);
     Resort(format, list, i);
     return;
   }
+  InsertNewSurface(format, budget, full_mask, f, list, counts);
+}
+
+void InsertNewSurface(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
+                      PixelList& list, ListCounts& counts) {
+  ++counts.insertions;
+  Fragment* s = list.slots;
   s[list.count] = f;
   ++list.count;
   Resort(format, list, list.count - 1);
@@ -106,25 +113,29 @@ void InsertFragment(DepthFormat format, int budget, std::uint64_t full_mask, con
 }
 
 void SettleList(DepthFormat format, int budget, std::uint64_t full_mask, PixelList& list,
-                Fragment* replay) {
+                Fragment* replay, bool distinct_surfaces) {
   list.arrival_order = false;
   Fragment* s = list.slots;
   const int n = list.count;
   // One fragment is its own sorted list (and inserting it alone changes
   // nothing, whatever its depth).
   if (n < 2) return;
-  // Distinct surfaces and no NaN depth: the surfaces as one key each, every
-  // pair compared without a branch (lists are short: glass holds ~6).
-  std::uint64_t keys[kMaxSettleKeys];
-  bool plain = n <= kMaxSettleKeys;
-  for (int i = 0; i < n && plain; ++i) {
-    plain = s[i].depth == s[i].depth;
-    keys[i] = (std::uint64_t{s[i].mesh_id} << 32) | s[i].prim_id;
-  }
-  for (int i = 1; i < n && plain; ++i) {
-    bool repeated = false;
-    for (int j = 0; j < i; ++j) repeated |= keys[i] == keys[j];
-    plain = !repeated;
+  // Distinct surfaces and no NaN depth. Unless the caller knows the
+  // surfaces distinct, the surfaces as one key each, every pair compared
+  // without a branch (lists are short: glass holds ~6).
+  bool plain = true;
+  for (int i = 0; i < n; ++i) plain &= s[i].depth == s[i].depth;
+  if (plain && !distinct_surfaces) {
+    std::uint64_t keys[kMaxSettleKeys];
+    plain = n <= kMaxSettleKeys;
+    for (int i = 0; i < n && plain; ++i) {
+      keys[i] = (std::uint64_t{s[i].mesh_id} << 32) | s[i].prim_id;
+    }
+    for (int i = 1; i < n && plain; ++i) {
+      bool repeated = false;
+      for (int j = 0; j < i; ++j) repeated |= keys[i] == keys[j];
+      plain = !repeated;
+    }
   }
   if (plain) {
     // Insertion sort: what InsertFragment's Resort does for each arrival.
@@ -151,7 +162,7 @@ void AppendFragment(DepthFormat format, int budget, std::uint64_t full_mask, con
     list.slots[list.count++] = f;
     return;
   }
-  if (list.arrival_order) SettleList(format, budget, full_mask, list, replay);
+  if (list.arrival_order) SettleList(format, budget, full_mask, list, replay, false);
   InsertFragment(format, budget, full_mask, f, list, counts);
 }
 

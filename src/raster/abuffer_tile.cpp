@@ -49,10 +49,14 @@ void StoreBary(const RasterTriangle& t, const SamplePoint& at, Fragment& f) {
 class FastRun : public ABufferRun {
  public:
   // `area` is the sub-tile of `tile` whose samples are in the scratch.
+  // `distinct_surfaces`: no two of the transparent triangles are of one
+  // surface (SettleList's).
   FastRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
-          ABufferScratch& scratch, const TileRect& tile, const TileRect& area)
+          ABufferScratch& scratch, const TileRect& tile, const TileRect& area,
+          bool distinct_surfaces)
       : ABufferRun(context, triangles, scratch, tile, area),
-        bounds_(MakeSampleBounds(*context.sample)) {}
+        bounds_(MakeSampleBounds(*context.sample)),
+        distinct_surfaces_(distinct_surfaces) {}
 
   bool Touches(const RasterTriangle& t) const {
     return t.px_min <= area_.x1 && t.px_max >= area_.x0 && t.py_min <= area_.y1 &&
@@ -147,24 +151,37 @@ class FastRun : public ABufferRun {
   void OpaqueFragments(int px, int py, ListCounts& counts) {
     PixelList& list = List(px, py);
     if (list.arrival_order) {
-      SettleList(sc_.format, c_.budget, c_.full_mask, list, s_.replay.data());
+      SettleList(sc_.format, c_.budget, c_.full_mask, list, s_.replay.data(),
+                 distinct_surfaces_);
     }
     const std::size_t base = SampleBase(px, py);
     const std::uint32_t* owner = s_.owner.data() + base;
     std::uint32_t ids[kMaxFragmentSamples];
     std::uint64_t samples[kMaxFragmentSamples];
     int n = 0;
-    for (int s = 0; s < samples_; ++s) {
-      const std::uint32_t o = owner[s];
-      if (o == kNoHit) continue;
-      int j = n - 1;  // most often the previous sample's owner
-      while (j >= 0 && ids[j] != o) --j;
-      if (j < 0) {
-        j = n++;
-        ids[j] = o;
-        samples[j] = 0;
+    // Most pixels have one owner at every sample (or none): one compare
+    // per sample, without a branch, instead of the search for each.
+    std::uint32_t differ = 0;
+    for (int s = 1; s < samples_; ++s) differ |= owner[s] ^ owner[0];
+    if (differ == 0) {
+      if (owner[0] != kNoHit) {
+        ids[0] = owner[0];
+        samples[0] = c_.full_mask;
+        n = 1;
       }
-      samples[j] |= std::uint64_t{1} << s;
+    } else {
+      for (int s = 0; s < samples_; ++s) {
+        const std::uint32_t o = owner[s];
+        if (o == kNoHit) continue;
+        int j = n - 1;  // most often the previous sample's owner
+        while (j >= 0 && ids[j] != o) --j;
+        if (j < 0) {
+          j = n++;
+          ids[j] = o;
+          samples[j] = 0;
+        }
+        samples[j] |= std::uint64_t{1} << s;
+      }
     }
     for (int j = 0; j < n; ++j) {
       if (samples[j] == 0) continue;  // in an earlier owner's fragment
@@ -195,7 +212,10 @@ class FastRun : public ABufferRun {
         list.slots[list.count++] = f;
         continue;
       }
-      InsertFragment(sc_.format, c_.budget, c_.full_mask, f, list, counts);
+      // Its surface is in no fragment of the list: the list's are
+      // transparent (other instances: opacity is per instance) or this
+      // pixel's earlier opaque ones (other surfaces: merged above).
+      InsertNewSurface(sc_.format, c_.budget, c_.full_mask, f, list, counts);
     }
     if (c_.opaque != nullptr) WriteOpaque(px, py, base);
   }
@@ -326,6 +346,7 @@ class FastRun : public ABufferRun {
   }
 
   SampleBounds bounds_;  // the pattern's extremes, for the block descent
+  bool distinct_surfaces_;
   static constexpr int kSubTileBlocks = kABufferSubTilePx / kBlockPx;  // per row
   static_assert(kABufferSubTilePx % kBlockPx == 0, "sub-tiles are whole blocks");
   bool farthest_ready_ = false;  // farthest_opaque_ computed (phase 1 is over)
@@ -359,28 +380,40 @@ void PrefetchTriangle(const RasterTriangle* t) {
 // kABufferSubTilePx, row-major): lists [0, parts) hold the opaque ones,
 // [parts, 2 parts) the transparent ones, each in submission order. One read
 // of each triangle's box per tile (most often a cache miss), not one per
-// sub-tile. Returns the pixels of the boxes inside the tile, summed: a
-// triangle adds at most one fragment to each of them.
+// sub-tile.
+struct SubTileSort {
+  // The pixels of the boxes inside the tile, summed: a triangle adds at
+  // most one fragment to each of them.
+  std::size_t box_pixels = 0;
+  // Whether two transparent triangles are of one surface (the fan pieces
+  // of a clipped triangle: setup emits them one after another and the bin
+  // keeps their order, so they are neighbours in the tile's list).
+  bool repeated_surfaces = false;
+};
 // How many triangles ahead SortIntoSubTiles prefetches the box of.
 constexpr std::uint32_t kSortAhead = 8;
 
-std::size_t SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
+SubTileSort SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, const TileRect& tile,
                              int columns, int rows,
                              std::vector<std::vector<std::uint32_t>>& lists) {
   constexpr int kSub = kABufferSubTilePx;
   const std::size_t parts = static_cast<std::size_t>(columns) * rows;
   if (lists.size() < 2 * parts) lists.resize(2 * parts);
   for (std::vector<std::uint32_t>& list : lists) list.clear();
-  std::size_t box_pixels = 0;
+  SubTileSort out;
   for (std::uint32_t i = 0; i < triangles.size(); ++i) {
     if (i + kSortAhead < triangles.size()) {
       __builtin_prefetch(&triangles[i + kSortAhead].triangle->px_min);
     }
     const RasterTriangle& t = *triangles[i].triangle;
+    if (i > 0 && triangles[i].alpha < 1.0f && triangles[i].mesh_id == triangles[i - 1].mesh_id &&
+        t.prim == triangles[i - 1].triangle->prim) {
+      out.repeated_surfaces = true;
+    }
     const int x0 = std::max(t.px_min, tile.x0), x1 = std::min(t.px_max, tile.x1);
     const int y0 = std::max(t.py_min, tile.y0), y1 = std::min(t.py_max, tile.y1);
     if (x0 > x1 || y0 > y1) continue;
-    box_pixels += static_cast<std::size_t>(x1 - x0 + 1) * (y1 - y0 + 1);
+    out.box_pixels += static_cast<std::size_t>(x1 - x0 + 1) * (y1 - y0 + 1);
     const std::size_t first = triangles[i].alpha >= 1.0f ? 0 : parts;
     for (int row = (y0 - tile.y0) / kSub; row <= (y1 - tile.y0) / kSub; ++row) {
       for (int column = (x0 - tile.x0) / kSub; column <= (x1 - tile.x0) / kSub; ++column) {
@@ -388,7 +421,7 @@ std::size_t SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, cons
       }
     }
   }
-  return box_pixels;
+  return out;
 }
 
 // The sub-tile's lists emptied, each in arrival order (its slots stay).
@@ -505,7 +538,7 @@ void RasterizeABufferTile(const ABufferContext& context,
   scratch.front_pixels.resize(kFrontBlockPixels);
   const int columns = (tile.width() + kSub - 1) / kSub;
   const int rows = (tile.height() + kSub - 1) / kSub;
-  const std::size_t box_pixels =
+  const SubTileSort sorted =
       SortIntoSubTiles(triangles, tile, columns, rows, scratch.sub_tile_triangles);
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.resize(pixels);
@@ -513,8 +546,8 @@ void RasterizeABufferTile(const ABufferContext& context,
   result.approximated.resize(pixels);
   // No list ends longer than the budget, nor holds more fragments than the
   // boxes that cover its pixel.
-  Fragment* out =
-      scratch.arena.Reserve(std::min(box_pixels, pixels * static_cast<std::size_t>(context.budget)));
+  Fragment* out = scratch.arena.Reserve(
+      std::min(sorted.box_pixels, pixels * static_cast<std::size_t>(context.budget)));
   result.fragments = out;
   std::size_t written = 0;
   const std::size_t parts = static_cast<std::size_t>(columns) * rows;
@@ -525,7 +558,7 @@ void RasterizeABufferTile(const ABufferContext& context,
                           std::min(y0 + kSub - 1, tile.y1)};
       ClearSamples(context, area, scratch);
       ResetLists(static_cast<std::size_t>(area.width()) * area.height(), scratch);
-      FastRun run(context, triangles, scratch, area, area);
+      FastRun run(context, triangles, scratch, area, area, !sorted.repeated_surfaces);
       // RunPhases over the sub-tile's triangles: the same phases in the
       // same order, without the ones that miss it.
       const std::size_t part = static_cast<std::size_t>(row) * columns + column;

@@ -510,7 +510,7 @@ TEST(ABufferFast, DeferredInsertionEqualsSortedInsertion) {
           detail::AppendFragment(format, budget, full, f, deferred, deferred_counts, replay.data());
         }
         if (deferred.arrival_order) {
-          detail::SettleList(format, budget, full, deferred, replay.data());
+          detail::SettleList(format, budget, full, deferred, replay.data(), false);
         }
         ASSERT_EQ(deferred.count, sorted.count) << "budget " << budget << " trial " << trial;
         ASSERT_EQ(deferred.approximated, sorted.approximated);
@@ -531,6 +531,84 @@ TEST(ABufferFast, DeferredInsertionEqualsSortedInsertion) {
       }
     }
   }
+}
+
+// Both lists hold the same fragments, bit for bit.
+void ExpectSameList(const detail::PixelList& a, const detail::PixelList& b, const std::string& what) {
+  ASSERT_EQ(a.count, b.count) << what;
+  ASSERT_EQ(a.approximated, b.approximated) << what;
+  for (int i = 0; i < a.count; ++i) {
+    const Fragment& x = a.slots[i];
+    const Fragment& y = b.slots[i];
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth), std::bit_cast<std::uint32_t>(y.depth)) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.depth_far), std::bit_cast<std::uint32_t>(y.depth_far))
+        << what;
+    ASSERT_EQ(x.mesh_id, y.mesh_id) << what;
+    ASSERT_EQ(x.prim_id, y.prim_id) << what;
+    ASSERT_EQ(x.coverage, y.coverage) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.alpha), std::bit_cast<std::uint32_t>(y.alpha)) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b1), std::bit_cast<std::uint32_t>(y.b1)) << what;
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b2), std::bit_cast<std::uint32_t>(y.b2)) << what;
+  }
+}
+
+// Phase 3 of the fast path in small: transparent fragments of distinct
+// surfaces (NaN, ties and +-0 among their depths) appended and settled as
+// distinct, then opaque fragments of new surfaces (one covering every
+// sample, which culls, or several partial ones) by InsertNewSurface, against
+// InsertFragment of the same sequence, at budgets that overflow.
+TEST(ABufferFast, SettledDistinctSurfacesAndNewSurfacesEqualSortedInsertion) {
+  std::mt19937_64 rng(11);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  detail::ListCounts all;  // what the trials exercised
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int budget : {1, 2, 3, 5, 8, 32}) {
+      for (int trial = 0; trial < 400; ++trial) {
+        const std::string what = "budget " + std::to_string(budget) + " trial " +
+                                 std::to_string(trial);
+        const std::uint64_t full = 0xFFFF;
+        std::vector<Fragment> a(budget + 1), b(budget + 1), replay(budget + 1);
+        detail::PixelList sorted{a.data()}, deferred{b.data()};
+        deferred.arrival_order = true;
+        detail::ListCounts sorted_counts, deferred_counts;
+        const int n = static_cast<int>(rng() % (budget + 1));
+        for (int i = 0; i < n; ++i) {
+          Fragment f = RandomFragment(rng);
+          f.mesh_id = 1 + static_cast<std::uint32_t>(rng() % 2);
+          f.prim_id = static_cast<std::uint32_t>(i);  // distinct surfaces
+          if (rng() % 16 == 0) f.depth = nan;
+          detail::InsertFragment(format, budget, full, f, sorted, sorted_counts);
+          detail::AppendFragment(format, budget, full, f, deferred, deferred_counts, replay.data());
+        }
+        ASSERT_TRUE(deferred.arrival_order) << what;  // at most the budget: appended
+        detail::SettleList(format, budget, full, deferred, replay.data(), true);
+        ASSERT_NO_FATAL_FAILURE(ExpectSameList(sorted, deferred, what + " settled"));
+        // The opaque fragments: disjoint coverage, alpha 1, of mesh 0.
+        std::uint64_t left = full;
+        const int opaque = 1 + static_cast<int>(rng() % 3);
+        for (int k = 0; k < opaque && left != 0; ++k) {
+          Fragment f = RandomFragment(rng);
+          f.mesh_id = 0;
+          f.prim_id = static_cast<std::uint32_t>(k);
+          f.alpha = 1.0f;
+          f.coverage = k + 1 == opaque ? left : left & rng();
+          if (f.coverage == 0) continue;
+          left &= ~f.coverage;
+          if (rng() % 16 == 0) f.depth = f.depth_far = nan;
+          detail::InsertFragment(format, budget, full, f, sorted, sorted_counts);
+          detail::InsertNewSurface(format, budget, full, f, deferred, deferred_counts);
+          ASSERT_NO_FATAL_FAILURE(ExpectSameList(sorted, deferred, what + " opaque"));
+        }
+        ASSERT_EQ(deferred_counts.insertions, sorted_counts.insertions) << what;
+        ASSERT_EQ(deferred_counts.merged, sorted_counts.merged) << what;
+        ASSERT_EQ(deferred_counts.culled, sorted_counts.culled) << what;
+        all.merged += sorted_counts.merged;
+        all.culled += sorted_counts.culled;
+      }
+    }
+  }
+  EXPECT_GT(all.merged, 0);
+  EXPECT_GT(all.culled, 0);
 }
 
 // Glass in small: layers of pixel-sized triangles (jittered grids that share

@@ -267,6 +267,13 @@ struct ListCounts {
 void InsertFragment(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
                     PixelList& list, ListCounts& counts);
 
+/// InsertFragment when no fragment of the list has f's surface (the caller
+/// knows: phase 3's opaque fragments of a pixel are of distinct surfaces,
+/// none of them a transparent one's): the same list and counts, without
+/// the search for f's surface.
+void InsertNewSurface(DepthFormat format, int budget, std::uint64_t full_mask, const Fragment& f,
+                      PixelList& list, ListCounts& counts);
+
 /// InsertFragment deferred, for transparent fragments (alpha < 1, which
 /// neither cull nor, while a list holds at most `budget` of them, overflow):
 /// f is appended in arrival order; a list about to exceed the budget is
@@ -279,8 +286,11 @@ void AppendFragment(DepthFormat format, int budget, std::uint64_t full_mask, con
 /// fragments are of distinct surfaces and no depth is NaN (FragmentBefore is
 /// then a total order, and insertion only sorts); else replayed through
 /// InsertFragment (the fan pieces of a clipped triangle, which merge).
-/// `replay` holds list.count fragments.
+/// `replay` holds list.count fragments. `distinct_surfaces`: the caller
+/// knows that no two of the list's fragments are of one surface (a tile
+/// without two pieces of one transparent triangle), so that only NaN depths
+/// are looked for.
 void SettleList(DepthFormat format, int budget, std::uint64_t full_mask, PixelList& list,
-                Fragment* replay);
+                Fragment* replay, bool distinct_surfaces);
 
 }  // namespace tessera::raster::detail
