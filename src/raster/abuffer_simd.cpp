@@ -338,6 +338,10 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
   const auto inf = hn::Set(dw, HUGE_VALF), minus_inf = hn::Set(dw, -HUGE_VALF);
   alignas(64) double gy[kSamples != 0 ? kGroupLanes : kMaxFragmentSamples];
   alignas(64) float lo_lanes[kLanes], hi_lanes[kLanes];
+  // One pixel a vector: the lanes of nearest and farthest of each pixel
+  // kept, reduced once the box is done (about half the box's pixels).
+  constexpr std::size_t kKept = kPixels == 1 ? kFrontBlockPixels * kLanes : 1;
+  alignas(64) float kept_lo[kKept], kept_hi[kKept];
   FrontPixel spare;  // where the lanes past the box's last pixel go
   int n = 0;
   for (int py = b.y0; py <= b.y1; ++py) {
@@ -412,8 +416,10 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
           lo = hn::IfThenElse(closer, depth, inf);
           hi = hn::IfThenElse(closer, depth, minus_inf);
         } else {  // the farthest as the nearest of the negated depths
-          lo = hn::Min(lo, hn::IfThenElse(closer, depth, inf));
-          hi = hn::Min(hi, hn::IfThenElse(closer, hn::Neg(depth), inf));
+          const auto lo_v = hn::IfThenElse(closer, depth, inf);
+          const auto hi_v = hn::IfThenElse(closer, hn::Neg(depth), inf);
+          lo = v == 0 ? lo_v : hn::Min(lo, lo_v);
+          hi = v == 0 ? hi_v : hn::Min(hi, hi_v);
         }
       }
       for (int e = 0; e < 3; ++e) {
@@ -424,9 +430,9 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
       if constexpr (kPixels > 1) {
         hn::Store(RunExtreme<kSamples, true>(lo), dw, lo_lanes);
         hn::Store(RunExtreme<kSamples, false>(hi), dw, hi_lanes);
-      } else {
-        TwoMinima(lo, hi, &lo_lanes[0], &hi_lanes[0]);
-        hi_lanes[0] = -hi_lanes[0];
+      } else {  // reduced after the loop, for the pixels kept only
+        hn::Store(lo, dw, kept_lo + n * kLanes);
+        hn::Store(hi, dw, kept_hi + n * kLanes);
       }
       for (std::size_t p = 0; p < kPixels; ++p) {
         const std::size_t shift = p * samples;
@@ -437,12 +443,23 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
         pixel.mask = (covered_bits >> shift) & run;
         pixel.front.front = (front >> shift) & run;
         pixel.front.undecided = (undecided >> shift) & run;
-        pixel.front.nearest = kReversed ? hi_lanes[shift] : lo_lanes[shift];
-        pixel.front.farthest = kReversed ? lo_lanes[shift] : hi_lanes[shift];
+        if constexpr (kPixels > 1) {
+          pixel.front.nearest = kReversed ? hi_lanes[shift] : lo_lanes[shift];
+          pixel.front.farthest = kReversed ? lo_lanes[shift] : hi_lanes[shift];
+        }
         n += pixel.mask != 0 ? 1 : 0;
       }
     }
     for (int e = 0; e < 3; ++e) row_at[e] += step_y[e];
+  }
+  if constexpr (kPixels == 1) {
+    for (int k = 0; k < n; ++k) {
+      float low, negated_high;
+      TwoMinima(hn::Load(dw, kept_lo + k * kLanes), hn::Load(dw, kept_hi + k * kLanes), &low,
+                &negated_high);
+      out[k].front.nearest = kReversed ? -negated_high : low;
+      out[k].front.farthest = kReversed ? low : -negated_high;
+    }
   }
   return n;
 }
