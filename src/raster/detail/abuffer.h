@@ -176,6 +176,11 @@ using FrontBaryFn = void (*)(const FrontBary& bary, FrontPixel* pixels, int n);
 /// whose values do fit.
 bool FrontBlockFitsInt32(const FrontBlock& block);
 
+/// The fused transparent kernel of a Highway target bit (ChooseDepthKernel's
+/// front_block); throws Error naming `where` when the build has no code for
+/// it.
+FrontBlockFn ChooseFrontBlockKernel(std::int64_t target, const std::string& where);
+
 /// The opaque phase of the fast tile path for one triangle over a rectangle
 /// of pixels, in one call (an f32 depth format): per pixel, row-major, the
 /// coverage mask of MaskRow's kernel (or every sample when `full`; the
