@@ -42,6 +42,49 @@ void StoreBary(const RasterTriangle& t, const SamplePoint& at, Fragment& f) {
   f.b2 = static_cast<float>(((q0 * t.bary[0].z + q1 * t.bary[1].z) + q2 * t.bary[2].z) / den);
 }
 
+// The farthest of a run of opaque depths (the largest, or the smallest when
+// kReversed) and whether one is NaN, in eight independent lanes that the
+// compiler vectorizes (one lane's chain of compares was 3% of the tile
+// stage on glass). Lane order changes nothing the result is used for: the
+// extreme of numbers is order-free but for the sign of a zero, and +0 and
+// -0 compare equal.
+struct FarthestLanes {
+  static constexpr std::size_t kLanes = 8;
+  explicit FarthestLanes(float first) { std::fill_n(lane, kLanes, first); }
+
+  // v if it is farther than `to` (NaN never is).
+  template <bool kReversed>
+  static float Farther(float v, float to) {
+    return (kReversed ? v < to : v > to) ? v : to;
+  }
+
+  template <bool kReversed>
+  void Add(const float* d, std::size_t n) {
+    std::size_t k = 0;
+    for (; k + kLanes <= n; k += kLanes) {
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        const float v = d[k + l];
+        any_nan |= v != v;
+        lane[l] = Farther<kReversed>(v, lane[l]);
+      }
+    }
+    for (; k < n; ++k) {
+      any_nan |= d[k] != d[k];
+      lane[0] = Farther<kReversed>(d[k], lane[0]);
+    }
+  }
+
+  template <bool kReversed>
+  float Farthest() const {
+    float farthest = lane[0];
+    for (std::size_t l = 1; l < kLanes; ++l) farthest = Farther<kReversed>(lane[l], farthest);
+    return farthest;
+  }
+
+  float lane[kLanes];
+  int any_nan = 0;
+};
+
 // The fast run of one sub-tile: ABufferRun's phases with triangles outside
 // the sub-tile skipped, transparent fragments appended in arrival order (the
 // SIMD front test where it decides every sample) and each list settled
@@ -255,15 +298,17 @@ class FastRun : public ABufferRun {
         const int px0 = area_.x0 + bx * kBlockPx, px1 = std::min(px0 + kBlockPx - 1, area_.x1);
         const int py0 = area_.y0 + by * kBlockPx, py1 = std::min(py0 + kBlockPx - 1, area_.y1);
         const std::size_t n = static_cast<std::size_t>(px1 - px0 + 1) * samples_;
-        float farthest = s_.depth[SampleBase(px0, py0)];
-        bool any_nan = false;
+        FarthestLanes lanes(s_.depth[SampleBase(px0, py0)]);
         for (int py = py0; py <= py1; ++py) {
           const float* row = s_.depth.data() + SampleBase(px0, py);
-          for (std::size_t k = 0; k < n; ++k) {
-            any_nan |= row[k] != row[k];
-            farthest = reversed_ ? std::min(farthest, row[k]) : std::max(farthest, row[k]);
+          if (reversed_) {
+            lanes.Add<true>(row, n);
+          } else {
+            lanes.Add<false>(row, n);
           }
         }
+        const bool any_nan = lanes.any_nan != 0;
+        const float farthest = reversed_ ? lanes.Farthest<true>() : lanes.Farthest<false>();
         farthest_opaque_[by * kSubTileBlocks + bx] = any_nan ? std::nanf("") : farthest;
       }
     }

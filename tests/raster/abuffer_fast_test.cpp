@@ -553,7 +553,7 @@ void ExpectSameList(const detail::PixelList& a, const detail::PixelList& b, cons
 }
 
 // Phase 3 of the fast path in small: transparent fragments of distinct
-// surfaces (NaN, ties and +-0 among their depths) appended and settled as
+// surfaces (NaN, ties, +-0, negative and infinite depths) appended and settled as
 // distinct, then opaque fragments of new surfaces (one covering every
 // sample, which culls, or several partial ones) by InsertNewSurface, against
 // InsertFragment of the same sequence, at budgets that overflow.
@@ -576,6 +576,9 @@ TEST(ABufferFast, SettledDistinctSurfacesAndNewSurfacesEqualSortedInsertion) {
           Fragment f = RandomFragment(rng);
           f.mesh_id = 1 + static_cast<std::uint32_t>(rng() % 2);
           f.prim_id = static_cast<std::uint32_t>(i);  // distinct surfaces
+          static const float kOther[] = {-0.5f, -0.25f, -std::numeric_limits<float>::infinity(),
+                                         std::numeric_limits<float>::infinity(), 2.0f};
+          if (rng() % 8 == 0) f.depth = kOther[rng() % 5];
           if (rng() % 16 == 0) f.depth = nan;
           detail::InsertFragment(format, budget, full, f, sorted, sorted_counts);
           detail::AppendFragment(format, budget, full, f, deferred, deferred_counts, replay.data());
