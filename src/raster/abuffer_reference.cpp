@@ -1,5 +1,5 @@
 // The scalar references of the A-buffer's lane kernels (detail/abuffer.h):
-// TriangleCovers, SampleDepth and PerspectiveBary per sample, in the
+// TriangleCovers and SampleDepth per sample, in the
 // simplest loops: the oracles the Highway kernels of abuffer_simd.cpp are
 // tested against on every target, bit for bit.
 #include <bit>
@@ -72,22 +72,6 @@ int FrontBlockReference(const SampleContext& context, const FrontBlock& block, F
     }
   }
   return n;
-}
-
-void FrontBaryReference(const FrontBary& bary, FrontPixel* pixels, int n) {
-  const RasterTriangle& t = *bary.triangle;
-  for (int k = 0; k < n; ++k) {
-    FrontPixel& p = pixels[k];
-    if (p.front.front == 0) continue;
-    const int s = std::countr_zero(p.front.front);
-    const std::int64_t x = SampleToFixed(p.px, bary.sample_x[s], bary.subpixel_bits);
-    const std::int64_t y = SampleToFixed(p.py, bary.sample_y[s], bary.subpixel_bits);
-    const glm::dvec3 b = PerspectiveBary(t, EvaluateEdge(t.edges[0], x, y),
-                                         EvaluateEdge(t.edges[1], x, y),
-                                         EvaluateEdge(t.edges[2], x, y));
-    p.b1 = static_cast<float>(b.y);
-    p.b2 = static_cast<float>(b.z);
-  }
 }
 
 void OpaqueRectReference(const RasterTriangle& t, const SampleContext& context,

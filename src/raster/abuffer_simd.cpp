@@ -147,60 +147,6 @@ void FrontSamplesSimd(const DepthPixel& p, const float* opaque, FrontSamples& ou
   out.farthest = p.reversed ? low : high;
 }
 
-// FrontBaryFn: the edge values of each pixel's lowest front sample in
-// scalar int64 (exact; packed branch-free, a pixel without front samples is
-// written and not counted), then PerspectiveBary's double operations in its
-// order over one fragment per lane: on a block of pixel-sized fragments the
-// two divisions per fragment cost more than anything else here, and a lane
-// division costs about what a scalar one does.
-void FrontBarySimd(const FrontBary& b, FrontPixel* pixels, int n) {
-  const DI di;
-  const DD dd;
-  const DF df;
-  const std::size_t lanes = hn::Lanes(dd);
-  const RasterTriangle& t = *b.triangle;
-  const std::array<Edge, 3> edges = t.edges;
-  const int bits = b.subpixel_bits;
-  alignas(64) std::int64_t e[3][kFrontBlockPixels];
-  int slot[kFrontBlockPixels];
-  std::size_t count = 0;
-  for (int k = 0; k < n; ++k) {
-    const FrontPixel& p = pixels[k];
-    const int s = std::countr_zero(p.front.front) & 63;  // 64 (none): any sample
-    const std::int64_t x = SampleToFixed(p.px, b.sample_x[s], bits);
-    const std::int64_t y = SampleToFixed(p.py, b.sample_y[s], bits);
-    for (int j = 0; j < 3; ++j) e[j][count] = EvaluateEdge(edges[j], x, y);
-    slot[count] = k;
-    count += p.front.front != 0 ? 1 : 0;
-  }
-  if (count == 0) return;
-  // The last lane group's unused lanes: 0 / 0, never stored.
-  // kFrontBlockPixels is a multiple of every lane count.
-  for (std::size_t k = count; k % lanes != 0; ++k) e[0][k] = e[1][k] = e[2][k] = 0;
-  const auto w0 = hn::Set(dd, t.inv_w[0]), w1 = hn::Set(dd, t.inv_w[1]);
-  const auto w2 = hn::Set(dd, t.inv_w[2]);
-  const auto y0 = hn::Set(dd, t.bary[0].y), y1 = hn::Set(dd, t.bary[1].y);
-  const auto y2 = hn::Set(dd, t.bary[2].y);
-  const auto z0 = hn::Set(dd, t.bary[0].z), z1 = hn::Set(dd, t.bary[1].z);
-  const auto z2 = hn::Set(dd, t.bary[2].z);
-  alignas(64) float b1[kFrontBlockPixels], b2[kFrontBlockPixels];
-  for (std::size_t k = 0; k < count; k += lanes) {
-    const auto q0 = hn::Mul(hn::ConvertTo(dd, hn::Load(di, e[0] + k)), w0);
-    const auto q1 = hn::Mul(hn::ConvertTo(dd, hn::Load(di, e[1] + k)), w1);
-    const auto q2 = hn::Mul(hn::ConvertTo(dd, hn::Load(di, e[2] + k)), w2);
-    const auto den = hn::Add(hn::Add(q0, q1), q2);
-    const auto n1 = hn::Add(hn::Add(hn::Mul(q0, y0), hn::Mul(q1, y1)), hn::Mul(q2, y2));
-    const auto n2 = hn::Add(hn::Add(hn::Mul(q0, z0), hn::Mul(q1, z1)), hn::Mul(q2, z2));
-    hn::Store(hn::DemoteTo(df, hn::Div(n1, den)), df, b1 + k);
-    hn::Store(hn::DemoteTo(df, hn::Div(n2, den)), df, b2 + k);
-  }
-  for (std::size_t k = 0; k < count; ++k) {
-    FrontPixel& p = pixels[slot[k]];
-    p.b1 = b1[k];
-    p.b2 = b2[k];
-  }
-}
-
 // MaskRow's kernel and DepthTestSimd fused over a rectangle: the int64
 // coverage lanes and the double depth lanes are as many, so one lane group
 // of samples goes from its mask straight to its depth test, and a triangle
@@ -337,7 +283,6 @@ HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
 HWY_EXPORT(FrontSamplesSimd);
 HWY_EXPORT(OpaqueRectSimd);
-HWY_EXPORT(FrontBarySimd);
 
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
   const std::size_t index = TableIndex(target);
@@ -360,8 +305,7 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
                      HWY_DISPATCH_TABLE(DepthsSimd)[index],
                      HWY_DISPATCH_TABLE(FrontSamplesSimd)[index],
                      ChooseFrontBlockKernel(target, where),
-                     HWY_DISPATCH_TABLE(OpaqueRectSimd)[index],
-                     HWY_DISPATCH_TABLE(FrontBarySimd)[index]};
+                     HWY_DISPATCH_TABLE(OpaqueRectSimd)[index]};
 }
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {

@@ -315,9 +315,12 @@ class FastRun : public ABufferRun {
   }
 
   // The fused kernel over pixels [x0, x1] × [y0, y1] of transparent
-  // triangle i and the barycentrics of its pixels, then a fragment per pixel
-  // with front samples: built in its list slot when the kernel decided every
-  // sample, else by the scalar fold.
+  // triangle i, then a fragment per pixel with front samples: built in its
+  // list slot when the kernel decided every sample, else by the scalar fold.
+  // The barycentrics are computed per fragment as it is written: batched in
+  // double lanes (a kernel pass after this one's) they cost 3-5% more tile
+  // CPU on glass, because the divisions here overlap the cache misses of the
+  // list writes anyway.
   void RunBlock(std::uint32_t i, FrontBlock& block, int x0, int x1, int y0, int y1,
                 ListCounts& counts) {
     block.x0 = x0;
@@ -328,9 +331,6 @@ class FastRun : public ABufferRun {
     FrontPixel* pixels = s_.front_pixels.data();
     const int n = c_.depth.front_block(block, pixels);
     if (n == 0) return;
-    const FrontBary bary{block.triangle, sc_.sample_x->data(), sc_.sample_y->data(),
-                         sc_.subpixel_bits};
-    c_.depth.front_bary(bary, pixels, n);
     // The surface's ids and alpha read once, not once per fragment.
     const ABufferTriangle& tri = tris_[i];
     const Fragment surface = SurfaceOf(tri);
@@ -345,11 +345,11 @@ class FastRun : public ABufferRun {
         PixelList& list = List(p.px, p.py);
         if (list.arrival_order && list.count < c_.budget) {
           ++counts.insertions;
-          WriteFragment(surface, p, list.slots[list.count++]);
+          WriteFragment(surface, *tri.triangle, p, list.slots[list.count++]);
           continue;
         }
         Fragment f;
-        WriteFragment(surface, p, f);
+        WriteFragment(surface, *tri.triangle, p, f);
         Append(f, p.px, p.py, counts);
         continue;
       }
@@ -359,18 +359,19 @@ class FastRun : public ABufferRun {
     }
   }
 
-  // The fragment of a pixel whose samples the kernels decided: what
-  // FrontFragment folds (the barycentrics at the lowest front sample are
-  // FrontBaryFn's), every field written once.
-  static void WriteFragment(const Fragment& surface, const FrontPixel& p, Fragment& f) {
+  // The fragment of a pixel whose samples the kernel decided: what
+  // FrontFragment folds (PerspectiveBary's operations for the two
+  // barycentrics kept, at the lowest front sample), every field written
+  // once, the surface's from the copy RunBlock read once.
+  void WriteFragment(const Fragment& surface, const RasterTriangle& t, const FrontPixel& p,
+                     Fragment& f) const {
     f.depth = p.front.nearest;
     f.depth_far = p.front.farthest;
     f.mesh_id = surface.mesh_id;
     f.prim_id = surface.prim_id;
     f.coverage = p.front.front;
     f.alpha = surface.alpha;
-    f.b1 = p.b1;
-    f.b2 = p.b2;
+    StoreBary(t, PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front)), f);
   }
 
   // The fused opaque kernel over the pixels `r` of the area.

@@ -7,9 +7,8 @@
 // (RasterizeABufferTile) against the simple one (RasterizeABufferTileSimple)
 // on random scenes and on layers of pixel-sized triangles with fixed seeds,
 // for every target, pattern, depth format, budget (overflow included) and
-// tile size; the fused opaque kernel (OpaqueRectFn) and the fragments'
-// barycentrics (FrontBaryFn) against their scalar references, and the fast
-// opaque phase on scenes of pixel-sized triangles.
+// tile size; the fused opaque kernel (OpaqueRectFn) against its scalar
+// reference, and the fast opaque phase on scenes of pixel-sized triangles.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -243,76 +242,6 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryBoxShape) {
             PrepareBlock(samples, kernel, w + static_cast<int>(rng() % 2), rng, c);
             ExpectBlockMatches(samples, kernel, c.block, Where(target, n, c.block));
             if (HasFatalFailure()) return;
-          }
-        }
-      }
-    }
-  }
-}
-
-TEST(ABufferFast, FrontBaryEqualsTheScalarReferenceOnEveryTarget) {
-  std::mt19937_64 rng(57);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  // Pixels without front samples keep what they hold: a NaN payload shows it.
-  const float kept = std::bit_cast<float>(std::uint32_t{0x7fc01234});
-  for (const int bits : {4, 8, 16}) {
-    for (const int n : {1, 2, 4, 8, 16, 32, 64}) {
-      const PatternSamples samples(n, DepthFormat::kF32Reversed, bits);
-      const std::uint64_t full = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
-      for (const std::int64_t target : detail::AvailableTargets()) {
-        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
-        for (int trial = 0; trial < 80; ++trial) {
-          // Every third triangle spans the fixed-point range: edge values
-          // up to ~2^60, which a double rounds.
-          const bool huge = trial % 3 == 0;
-          const std::int64_t reach = huge ? std::int64_t{1} << 29 : std::int64_t{40} << bits;
-          std::uniform_int_distribution<std::int64_t> coord(-reach, reach);
-          std::array<detail::FixedPoint, 3> v;
-          for (auto& p : v) p = {coord(rng), coord(rng)};
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) == 0) continue;
-          if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
-          detail::RasterTriangle t;
-          t.edges = detail::MakeTriangleEdges(v);
-          // 1/w of clip space and, for a fan piece of a clipped triangle
-          // (every other one), its vertices' barycentrics in the original.
-          for (int k = 0; k < 3; ++k) {
-            t.inv_w[k] = 1e-3 + 10.0 * u(rng);
-            t.bary[k] = glm::dvec3(k == 0, k == 1, k == 2);
-            if (trial % 2 == 1) {
-              const glm::dvec3 w(u(rng), u(rng), u(rng));
-              t.bary[k] = w / (w.x + w.y + w.z);
-            }
-          }
-          const int pixel_reach = static_cast<int>(reach >> bits);
-          std::uniform_int_distribution<int> pixel(-pixel_reach, pixel_reach - 1);
-          std::vector<detail::FrontPixel> simd(1 + rng() % detail::kFrontBlockPixels);
-          for (detail::FrontPixel& p : simd) {
-            p.px = pixel(rng);
-            p.py = pixel(rng);
-            const std::uint64_t pick = rng() % 5;
-            // No front sample, the pattern's last one alone, or any.
-            p.front.front = pick == 0   ? 0
-                            : pick == 1 ? std::uint64_t{1} << (n - 1)
-                                        : rng() & full;
-            p.b1 = p.b2 = kept;
-          }
-          std::vector<detail::FrontPixel> reference = simd;
-          const detail::FrontBary bary{&t, samples.x.data(), samples.y.data(), bits};
-          const int count = static_cast<int>(simd.size());
-          kernel.front_bary(bary, simd.data(), count);
-          detail::FrontBaryReference(bary, reference.data(), count);
-          for (int k = 0; k < count; ++k) {
-            const std::string what = "target " + std::to_string(target) + " n=" +
-                                     std::to_string(n) + " bits=" + std::to_string(bits) +
-                                     " pixel " + std::to_string(k);
-            ASSERT_EQ(std::bit_cast<std::uint32_t>(simd[k].b1),
-                      std::bit_cast<std::uint32_t>(reference[k].b1)) << what;
-            ASSERT_EQ(std::bit_cast<std::uint32_t>(simd[k].b2),
-                      std::bit_cast<std::uint32_t>(reference[k].b2)) << what;
-            if (reference[k].front.front == 0) {
-              ASSERT_EQ(std::bit_cast<std::uint32_t>(reference[k].b1),
-                        std::bit_cast<std::uint32_t>(kept)) << what;
-            }
           }
         }
       }

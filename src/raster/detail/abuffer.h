@@ -140,35 +140,17 @@ struct FrontBlock {
 /// The most pixels a FrontBlock may hold: an 8 × 8 block.
 inline constexpr int kFrontBlockPixels = 64;
 
-/// One covered pixel of a FrontBlock: its mask and the front test of it;
-/// b1 and b2 are FrontBaryFn's (FrontBlockFn leaves them alone).
+/// One covered pixel of a FrontBlock: its mask and the front test of it.
 struct FrontPixel {
   int px = 0, py = 0;
   std::uint64_t mask = 0;
   FrontSamples front;
-  float b1 = 0.0f, b2 = 0.0f;
 };
 
 /// Writes the block's pixels with a non-empty mask, row-major, to out
 /// (kFrontBlockPixels entries); returns how many. A pixel without front
 /// samples may carry any nearest and farthest.
 using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
-
-/// The barycentrics a transparent fragment keeps (Fragment::b1, b2) for the
-/// pixels a FrontBlockFn returned, all of them in one call: for each pixel
-/// with front samples, PerspectiveBary's b.y and b.z (detail/tile.h) at its
-/// lowest front sample, rounded to float; pixels without any keep theirs.
-/// The edge values are EvaluateEdge's exact int64, their conversion to
-/// double rounds as a scalar one does, and the rest are PerspectiveBary's
-/// double operations in its order, so every lane holds the scalar bits.
-struct FrontBary {
-  const RasterTriangle* triangle = nullptr;
-  const std::int64_t* sample_x = nullptr;  ///< the pattern's offsets, fixed point
-  const std::int64_t* sample_y = nullptr;
-  int subpixel_bits = 8;
-};
-/// pixels[0, n), n <= kFrontBlockPixels.
-using FrontBaryFn = void (*)(const FrontBary& bary, FrontPixel* pixels, int n);
 
 /// Whether every biased edge value at every sample of the block's pixels
 /// fits int32 (the kernel's narrow coverage lanes); from the edge values at
@@ -209,7 +191,6 @@ struct DepthKernel {
   FrontFn front = nullptr;
   FrontBlockFn front_block = nullptr;
   OpaqueRectFn opaque_rect = nullptr;
-  FrontBaryFn front_bary = nullptr;
 };
 
 /// The depth kernels of a Highway target bit (as ChooseMaskKernel).
@@ -222,8 +203,6 @@ void FrontSamplesReference(const RasterTriangle& t, const SampleContext& context
                            const DepthPixel& pixel, const float* opaque, FrontSamples& out);
 /// FrontBlockFn by CoverageMaskReference and FrontSamplesReference per pixel.
 int FrontBlockReference(const SampleContext& context, const FrontBlock& block, FrontPixel* out);
-/// FrontBaryFn by PerspectiveBary per pixel.
-void FrontBaryReference(const FrontBary& bary, FrontPixel* pixels, int n);
 /// OpaqueRectFn's reference (rect.offsets and rect.reversed unused).
 void OpaqueRectReference(const RasterTriangle& t, const SampleContext& context,
                          const OpaqueRect& rect);
