@@ -109,7 +109,7 @@ std::size_t ABufferWorkspace::bytes() const {
          t.list.capacity() * sizeof(ABufferTriangle);
   }
   for (const ABufferTileResult& r : m.results) {
-    n += (r.counts.capacity() + r.starts.capacity()) * sizeof(std::uint32_t) +
+    n += (r.counts.capacity() + r.run_starts.capacity()) * sizeof(std::uint32_t) +
          r.approximated.capacity();
   }
   return n;
@@ -278,6 +278,17 @@ void RunTile(const ABufferFrame& f, const ABufferContext& context, int tile) {
   thread.cpu_ns += ThreadCpuNs() - start;
 }
 
+// Appends the run [run, run_end) of a tile's lists to the frame's, and asks
+// for the next row's run of the same sub-tile, which follows it (a frame row
+// reads one run per sub-tile column, more streams than the hardware
+// prefetcher follows).
+void AppendRun(const Fragment* run, const Fragment* run_end, std::vector<Fragment>& out) {
+  const auto* next = reinterpret_cast<const char*>(run_end);
+  const std::size_t bytes = static_cast<std::size_t>(run_end - run) * sizeof(Fragment);
+  for (std::size_t at = 0; at < bytes; at += 64) __builtin_prefetch(next + at);
+  out.insert(out.end(), run, run_end);
+}
+
 // Appends the lists of tile row `row` to the frame's, in pixel order, one
 // run of lists contiguous in their tile's fragments at a time (a tile row
 // span, or its part in one sub-tile), with each pixel's offset (the lists
@@ -290,25 +301,25 @@ void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, Fragm
   for (int y = results[0].y0; y <= results[0].y1; ++y) {
     for (int tx = 0; tx < g.tiles_x; ++tx) {
       const ABufferTileResult& r = results[tx];
-      std::size_t pixel = static_cast<std::size_t>(y - r.y0) * (r.x1 - r.x0 + 1);
+      const int width = r.x1 - r.x0 + 1;
+      const int runs = (width + r.run_px - 1) / r.run_px;
+      const std::size_t tile_row = static_cast<std::size_t>(y - r.y0);
+      std::size_t pixel = tile_row * width;
       std::size_t offset = out.fragments.size();
-      const Fragment* run = r.fragments + r.starts[pixel];  // not yet appended
-      const Fragment* run_end = run;
-      for (int x = r.x0; x <= r.x1; ++x, ++pixel) {
-        const std::uint32_t count = r.counts[pixel];
-        const Fragment* list = r.fragments + r.starts[pixel];
-        if (list != run_end) {
-          out.fragments.insert(out.fragments.end(), run, run_end);
-          run = list;
+      for (int k = 0; k < runs; ++k) {
+        const Fragment* run = r.fragments + r.run_starts[tile_row * runs + k];
+        const std::size_t begin = offset;
+        const int x0 = r.x0 + k * r.run_px, x1 = std::min(x0 + r.run_px - 1, r.x1);
+        for (int x = x0; x <= x1; ++x, ++pixel) {
+          const std::uint32_t count = r.counts[pixel];
+          out.first[out.PixelIndex(x, y)] = static_cast<std::uint32_t>(offset);
+          out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
+          total.worst = std::max(total.worst, count);
+          total.overflow_pixels += r.approximated[pixel];
+          offset += count;
         }
-        run_end = list + count;
-        out.first[out.PixelIndex(x, y)] = static_cast<std::uint32_t>(offset);
-        out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
-        total.worst = std::max(total.worst, count);
-        total.overflow_pixels += r.approximated[pixel];
-        offset += count;
+        AppendRun(run, run + (offset - begin), out.fragments);
       }
-      out.fragments.insert(out.fragments.end(), run, run_end);
     }
   }
   for (int tx = 0; tx < g.tiles_x; ++tx) {

@@ -482,18 +482,20 @@ void ResetLists(std::size_t pixels, ABufferScratch& s) {
 
 // The finished lists of row py of the sub-tile `area` (its lists in
 // scratch.lists) written to the tile's fragments at out + written, with
-// their counts, starts and flags: while the row's lists are still in the
+// their counts, flags and the run's start: while the row's lists are still in the
 // L1 cache, instead of a second pass over the whole tile's pool.
 void EmitRow(const TileRect& tile, const TileRect& area, int py, const ABufferScratch& s,
              Fragment* out, std::size_t& written, ABufferTileResult& result) {
   const PixelList* lists = s.lists.data() + static_cast<std::size_t>(py - area.y0) * area.width();
   const std::size_t first =
       static_cast<std::size_t>(py - tile.y0) * tile.width() + (area.x0 - tile.x0);
+  const int runs = (tile.width() + result.run_px - 1) / result.run_px;
+  result.run_starts[static_cast<std::size_t>(py - tile.y0) * runs +
+                    (area.x0 - tile.x0) / result.run_px] = static_cast<std::uint32_t>(written);
   for (int k = 0; k < area.width(); ++k) {
     const PixelList& list = lists[k];
     const auto count = static_cast<std::size_t>(list.count);
     result.counts[first + k] = static_cast<std::uint32_t>(count);
-    result.starts[first + k] = static_cast<std::uint32_t>(written);
     result.approximated[first + k] = list.approximated ? 1 : 0;
     std::copy_n(list.slots, count, out + written);
     written += count;
@@ -553,13 +555,16 @@ void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
 void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result) {
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.resize(pixels);
-  result.starts.resize(pixels);
   result.approximated.resize(pixels);
+  result.run_px = tile.width();  // a row is one run
+  result.run_starts.resize(static_cast<std::size_t>(tile.height()));
   std::size_t total = 0;
   for (std::size_t p = 0; p < pixels; ++p) {
     const PixelList& list = scratch.lists[p];
+    if (p % tile.width() == 0) {
+      result.run_starts[p / tile.width()] = static_cast<std::uint32_t>(total);
+    }
     result.counts[p] = static_cast<std::uint32_t>(list.count);
-    result.starts[p] = static_cast<std::uint32_t>(total);
     result.approximated[p] = list.approximated ? 1 : 0;
     total += static_cast<std::size_t>(list.count);
   }
@@ -588,8 +593,9 @@ void RasterizeABufferTile(const ABufferContext& context,
       SortIntoSubTiles(triangles, tile, columns, rows, scratch.sub_tile_triangles);
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.resize(pixels);
-  result.starts.resize(pixels);
   result.approximated.resize(pixels);
+  result.run_px = kSub;
+  result.run_starts.resize(static_cast<std::size_t>(tile.height()) * columns);
   // No list ends longer than the budget, nor holds more fragments than the
   // boxes that cover its pixel.
   Fragment* out = scratch.arena.Reserve(

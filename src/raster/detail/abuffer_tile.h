@@ -120,10 +120,13 @@ struct ABufferScratch {
 struct ABufferTileResult {
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
   std::vector<std::uint32_t> counts;    ///< fragments per pixel
-  /// Where each pixel's list starts in `fragments` (in an arena): the lists
-  /// are in the order the tile finished them (row-major per sub-tile on the
-  /// fast path), so a tile row's lists are a few contiguous runs.
-  std::vector<std::uint32_t> starts;
+  /// The lists are in `fragments` (in an arena) in the order the tile
+  /// finished them: row-major per sub-tile on the fast path, so each row of
+  /// the tile is a few runs of contiguous lists, `run_px` pixels each (the
+  /// last one of a row maybe fewer). run_starts[row · runs + k] is where run
+  /// k of tile row `row` starts, with runs = ceil(width / run_px).
+  int run_px = 1;
+  std::vector<std::uint32_t> run_starts;
   const Fragment* fragments = nullptr;
   std::vector<std::uint8_t> approximated;
   ListCounts list_counts;
@@ -224,7 +227,7 @@ void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
 
 /// Copies the tile's lists (scratch.lists holds the whole tile's), pixels in
 /// row-major order, into the thread's arena and fills `result` (counts,
-/// starts, flags, pool bytes).
+/// one run per row, flags, pool bytes).
 void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result);
 
 }  // namespace tessera::raster::detail
