@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "raster/detail/abuffer.h"
 #include "raster/detail/abuffer_lanes-inl.h"
@@ -51,11 +52,12 @@ using DW = hn::ScalableTag<float>;
 constexpr std::size_t kHalves = 2;
 #endif
 using DWI = hn::RebindToSigned<DW>;
+using DWU = hn::RebindToUnsigned<DW>;
 
 enum class FrontCoverage { kFull, kInt32, kInt64 };
 
 // The widest vector of int32 lanes this file is written for (AVX-512):
-// MaskTable::lanes32 holds that many lanes at least.
+// SampleOffsets' lane tables hold that many lanes at least.
 constexpr std::size_t kMaxFloatLanes = 16;
 
 // Lane i of a mask at bit i (on AVX-512 the mask register itself).
@@ -134,13 +136,13 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
   constexpr std::size_t kPixels = kSamples != 0 && kSamples < kLanes ? kLanes / kSamples : 1;
   // Lanes past the box's last pixel or the pattern's count: masked.
   constexpr bool kRagged = kPixels > 1 || kSamples == 0;
-  constexpr std::size_t kGroupLanes = kPixels > 1 ? kLanes : (kSamples + kLanes - 1) / kLanes * kLanes;
+  constexpr std::size_t kGroupLanes =
+      kPixels > 1 ? kLanes : (kSamples + kLanes - 1) / kLanes * kLanes;
   constexpr std::size_t kGroups = (kFrontBlockPixels + kPixels - 1) / kPixels;  // per row at most
   const RasterTriangle& t = *b.triangle;
-  const MaskTable& table = *b.table;
   const SampleOffsets& offsets = *b.offsets;
   const DepthPlane& plane = t.depth;
-  const std::size_t samples = kSamples != 0 ? kSamples : static_cast<std::size_t>(table.samples);
+  const std::size_t samples = kSamples != 0 ? kSamples : static_cast<std::size_t>(offsets.samples);
   const std::size_t vectors = kPixels > 1 ? 1 : (samples + kLanes - 1) / kLanes;
   const std::size_t group_lanes = vectors * kLanes;
   const std::uint64_t keep = samples >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << samples) - 1;
@@ -151,6 +153,39 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
     row_at[e] = EvaluateEdge(t.edges[e], std::int64_t{b.x0} << bits, std::int64_t{b.y0} << bits);
     step_x[e] = -t.edges[e].dy * (std::int64_t{1} << bits);  // one pixel to the right
     step_y[e] = t.edges[e].dx * (std::int64_t{1} << bits);   // one pixel down
+  }
+  // The int32 lanes' offsets from the group's first pixel origin:
+  // dx·oy − dy·ox + bias + pixel·step_x of each lane's sample and pixel,
+  // modulo 2^32 (unsigned lanes wrap).
+  alignas(64) std::uint32_t lanes32[3][kSamples != 0 ? kGroupLanes : kMaxFragmentSamples];
+  if constexpr (kCoverage == FrontCoverage::kInt32) {
+    const DWU dwu;
+    for (int e = 0; e < 3; ++e) {
+      const Edge& edge = t.edges[e];
+      const auto dx = hn::Set(dwu, static_cast<std::uint32_t>(edge.dx));
+      const auto dy = hn::Set(dwu, static_cast<std::uint32_t>(edge.dy));
+      const auto bias = hn::Set(dwu, static_cast<std::uint32_t>(edge.bias));
+      const auto step = hn::Set(dwu, static_cast<std::uint32_t>(step_x[e]));
+      for (std::size_t k = 0; k < group_lanes; k += kLanes) {
+        const auto ox = hn::BitCast(dwu, hn::Load(dwi, offsets.lane_x.data() + k));
+        const auto oy = hn::BitCast(dwu, hn::Load(dwi, offsets.lane_y.data() + k));
+        const auto pixel = hn::BitCast(dwu, hn::Load(dwi, offsets.lane_pixel.data() + k));
+        const auto offset = hn::Add(hn::Sub(hn::Mul(dx, oy), hn::Mul(dy, ox)), bias);
+        hn::Store(hn::Add(offset, hn::Mul(step, pixel)), dwu, lanes32[e] + k);
+      }
+    }
+  }
+  // EdgeMask's table, for the int64 lanes only (exact int64, as FillMaskTable).
+  std::conditional_t<kCoverage == FrontCoverage::kInt64, MaskTable, char> table{};
+  if constexpr (kCoverage == FrontCoverage::kInt64) {
+    table.samples = static_cast<int>(samples);
+    for (int e = 0; e < 3; ++e) {
+      const Edge& edge = t.edges[e];
+      for (std::size_t s = 0; s < samples; ++s) {
+        table.offset[e][s] =
+            edge.dx * offsets.lane_y[s] - edge.dy * offsets.lane_x[s] + edge.bias;
+      }
+    }
   }
   // The sample positions of a group's lanes relative to its first pixel
   // (pixel + offset, exact: integers plus multiples of 2^-bits).
@@ -221,14 +256,13 @@ HWY_NOINLINE int FrontBlockImpl(const FrontBlock& b, FrontPixel* out) {
         const std::size_t k = v * kLanes;
         hn::Mask<DW> covered;
         if constexpr (kCoverage == FrontCoverage::kInt32) {
-          const auto e0 = hn::Add(hn::Set(dwi, static_cast<std::int32_t>(at32[0])),
-                                  hn::Load(dwi, table.lanes32[0].data() + k));
-          const auto e1 = hn::Add(hn::Set(dwi, static_cast<std::int32_t>(at32[1])),
-                                  hn::Load(dwi, table.lanes32[1].data() + k));
-          const auto e2 = hn::Add(hn::Set(dwi, static_cast<std::int32_t>(at32[2])),
-                                  hn::Load(dwi, table.lanes32[2].data() + k));
+          const DWU dwu;
+          const auto e0 = hn::Add(hn::Set(dwu, at32[0]), hn::Load(dwu, lanes32[0] + k));
+          const auto e1 = hn::Add(hn::Set(dwu, at32[1]), hn::Load(dwu, lanes32[1] + k));
+          const auto e2 = hn::Add(hn::Set(dwu, at32[2]), hn::Load(dwu, lanes32[2] + k));
           // All three >= 0 exactly when their bitwise or is.
-          covered = hn::RebindMask(dw, hn::Gt(hn::Or(hn::Or(e0, e1), e2), minus_one));
+          const auto any = hn::BitCast(dwi, hn::Or(hn::Or(e0, e1), e2));
+          covered = hn::RebindMask(dw, hn::Gt(any, minus_one));
         } else {
           covered = WordMask(word >> k);
         }
@@ -324,7 +358,7 @@ HWY_INLINE int FrontBlockOfSamples(const FrontBlock& b, FrontPixel* out) {
 
 template <bool kReversed>
 HWY_INLINE int FrontBlockOfOrder(const FrontBlock& b, FrontPixel* out) {
-  switch (b.table->samples) {
+  switch (b.offsets->samples) {
     case 4:
       return FrontBlockOfSamples<kReversed, 4>(b, out);
     case 8:
@@ -363,20 +397,25 @@ FrontBlockFn ChooseFrontBlockKernel(std::int64_t target, const std::string& wher
 }
 
 // The biased value of edge e at sample s of pixel (px, py) is E(px, py) +
-// offset[e][s], E the edge at the pixel's origin. E is affine in (px, py),
-// so over the box it lies between its values at the four corner pixels, and
-// |E + offset| <= max |E(corner)| + reach[e]. When that is at most
-// 2^31 - 1 the kernel's int32 lanes, which hold E modulo 2^32 plus lanes32
-// (the conversions and the lanes' adds are all modulo 2^32), hold the value
-// itself, and its sign is exact. Lanes of pixels past the box may wrap:
-// the kernel masks them.
+// offset_s, E the edge at the pixel's origin and offset_s = dx·oy_s −
+// dy·ox_s + bias, at most reach = |dx|·reach_y + |dy|·reach_x + |bias| in
+// magnitude (below 2^48: |dx|, |dy| < 2^31 and the offsets below 2^16). E
+// is affine in (px, py), so over the box it lies between its values at the
+// four corner pixels, and |E + offset_s| <= max |E(corner)| + reach. When
+// that is at most 2^31 - 1 the kernel's int32 lanes, which hold E modulo
+// 2^32 plus offset_s modulo 2^32 (unsigned lanes and conversions, all
+// modulo 2^32), hold the value itself, and its sign is exact. Lanes of
+// pixels past the box may wrap: the kernel masks them.
 bool FrontBlockFitsInt32(const FrontBlock& block) {
   constexpr std::int64_t kMax = std::numeric_limits<std::int32_t>::max();
   const int bits = block.subpixel_bits;
+  const auto magnitude = [](std::int64_t v) { return v < 0 ? -v : v; };
   for (int e = 0; e < 3; ++e) {
-    const std::int64_t room = kMax - block.table->reach[e];
-    if (room < 0) return false;
     const Edge& edge = block.triangle->edges[e];
+    const std::int64_t reach = magnitude(edge.dx) * block.offsets->reach_y +
+                               magnitude(edge.dy) * block.offsets->reach_x + magnitude(edge.bias);
+    const std::int64_t room = kMax - reach;
+    if (room < 0) return false;
     for (const int py : {block.y0, block.y1}) {
       for (const int px : {block.x0, block.x1}) {
         const std::int64_t at =

@@ -311,39 +311,35 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {
   const double unit = std::ldexp(1.0, -context.subpixel_bits);
   offsets.samples = static_cast<int>(context.sample_x->size());
+  if (offsets.samples == 0) return;
   offsets.x.fill(0.0);
   offsets.y.fill(0.0);
+  offsets.reach_x = offsets.reach_y = 0;
   for (int s = 0; s < offsets.samples; ++s) {
-    offsets.x[s] = static_cast<double>((*context.sample_x)[s]) * unit;
-    offsets.y[s] = static_cast<double>((*context.sample_y)[s]) * unit;
+    const std::int64_t x = (*context.sample_x)[s], y = (*context.sample_y)[s];
+    offsets.x[s] = static_cast<double>(x) * unit;
+    offsets.y[s] = static_cast<double>(y) * unit;
+    offsets.reach_x = std::max(offsets.reach_x, x < 0 ? -x : x);
+    offsets.reach_y = std::max(offsets.reach_y, y < 0 ? -y : y);
+  }
+  // Below 2^bits <= 2^16 in magnitude (MaskTable): int32 holds them.
+  const int lanes = std::min(std::max(offsets.samples, 16), kMaxFragmentSamples);
+  for (int j = 0; j < lanes; ++j) {
+    const int s = j % offsets.samples;
+    offsets.lane_x[j] = static_cast<std::int32_t>((*context.sample_x)[s]);
+    offsets.lane_y[j] = static_cast<std::int32_t>((*context.sample_y)[s]);
+    offsets.lane_pixel[j] = j / offsets.samples;
   }
 }
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table) {
   const int samples = static_cast<int>(context.sample_x->size());
   table.samples = samples;
-  // lanes32 as far as the widest vector of int32 lanes (16) reads it.
-  const int lanes = std::min(std::max(samples, 16), kMaxFragmentSamples);
   for (int e = 0; e < 3; ++e) {
     const Edge& edge = t.edges[e];
-    std::int64_t reach = 0;
     for (int s = 0; s < samples; ++s) {
-      const std::int64_t offset =
+      table.offset[e][s] =
           edge.dx * (*context.sample_y)[s] - edge.dy * (*context.sample_x)[s] + edge.bias;
-      table.offset[e][s] = offset;
-      reach = std::max(reach, offset < 0 ? -offset : offset);
-    }
-    table.reach[e] = reach;
-    // Below 2^49 + 15·2^47 in magnitude (MaskTable): no int64 overflow;
-    // the conversion to int32 is modulo 2^32 (C++20).
-    const std::int64_t step = -edge.dy * (std::int64_t{1} << context.subpixel_bits);
-    std::int64_t pixel = 0;
-    for (int j = 0, s = 0; j < lanes; ++j) {
-      table.lanes32[e][j] = static_cast<std::int32_t>(table.offset[e][s] + pixel);
-      if (++s == samples) {
-        s = 0;
-        pixel += step;
-      }
     }
   }
 }

@@ -160,10 +160,8 @@ class FastRun : public ABufferRun {
     const int x0 = std::max(t.px_min, area_.x0), x1 = std::min(t.px_max, area_.x1);
     const int y0 = std::max(t.py_min, area_.y0), y1 = std::min(t.py_max, area_.y1);
     if (BehindOpaque(t, PixelRect{x0, x1, y0, y1})) return;
-    FillMaskTable(t, sc_, s_.table);
     FrontBlock block;
     block.triangle = &t;
-    block.table = &s_.table;
     block.offsets = c_.offsets;
     block.opaque_row_stride = static_cast<std::size_t>(area_.width()) * samples_;
     block.full_mask = c_.full_mask;

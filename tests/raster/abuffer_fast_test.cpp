@@ -92,7 +92,6 @@ TEST(ABufferFast, FrontSamplesEqualTheScalarReferenceOnEveryTarget) {
 // after the box's last sample.
 struct BlockCase {
   detail::RasterTriangle t;
-  detail::MaskTable table;
   detail::FrontBlock block;
   std::vector<float> opaque;
 };
@@ -101,10 +100,8 @@ void PrepareBlock(const PatternSamples& samples, const detail::DepthKernel& kern
                   std::mt19937_64& rng, BlockCase& c) {
   const int n = static_cast<int>(samples.x.size());
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  detail::FillMaskTable(c.t, samples.context, c.table);
   detail::FrontBlock& b = c.block;
   b.triangle = &c.t;
-  b.table = &c.table;
   b.offsets = &samples.offsets;
   b.full_mask = n >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1;
   b.subpixel_bits = samples.context.subpixel_bits;
@@ -122,7 +119,9 @@ void PrepareBlock(const PatternSamples& samples, const detail::DepthKernel& kern
       for (int k = 0; k < n; ++k) {
         const std::uint64_t pick = rng() % 6;
         c.opaque[y * b.opaque_row_stride + x * n + k] =
-            pick == 0 ? depths[k] : pick == 1 ? std::nanf("") : static_cast<float>(0.5 + 0.6 * u(rng));
+            pick == 0   ? depths[k]
+            : pick == 1 ? std::nanf("")
+                        : static_cast<float>(0.5 + 0.6 * u(rng));
       }
     }
   }

@@ -21,20 +21,10 @@ namespace tessera::raster::detail {
 /// <= 2^47 in magnitude, and the sum with the edge value at the pixel origin
 /// is the sample's biased edge value, which fits int64 (detail/fixed.h).
 /// Entries past the pattern's count are 0; their mask bits are cleared.
-///
-/// lanes32 is the fused transparent kernel's int32 form (FrontBlockFn):
-/// lane j holds offset[e][j % samples] + (j / samples)·(−dy·2^bits), the
-/// offset of sample j % samples of the (j / samples)-th pixel to the right,
-/// modulo 2^32 (exact where FrontBlockFitsInt32 says so), for
-/// j < max(samples, 16): a vector of lanes holds one pixel of a wide
-/// pattern or several pixels of a narrow one. reach[e] is the largest
-/// |offset[e][s]|, which bounds the edge values over a box.
 struct MaskTable {
   static constexpr int kPadded = kMaxFragmentSamples + 16;  // + widest lane count (floats)
   int samples = 0;
   alignas(64) std::array<std::array<std::int64_t, kPadded>, 3> offset{};
-  alignas(64) std::array<std::array<std::int32_t, kMaxFragmentSamples>, 3> lanes32{};
-  std::array<std::int64_t, 3> reach{};
 };
 
 void FillMaskTable(const RasterTriangle& t, const SampleContext& context, MaskTable& table);
@@ -67,9 +57,18 @@ MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where);
 
 /// The sample offsets of the pattern in pixels (fixed-point offset times
 /// 2^-bits, exact), padded with zeros to a whole number of lanes.
+///
+/// The fused transparent kernel's int32 lanes (FrontBlockFn) put sample
+/// j % samples of the (j / samples)-th pixel of a row into lane j, so that
+/// a vector holds one pixel of a wide pattern or several of a narrow one:
+/// lane_x, lane_y are that sample's fixed-point offsets and lane_pixel that
+/// pixel, for j < max(samples, 16). reach_x and reach_y are the largest
+/// |offset| in fixed point over the samples.
 struct SampleOffsets {
   int samples = 0;
   alignas(64) std::array<double, MaskTable::kPadded> x{}, y{};
+  alignas(64) std::array<std::int32_t, kMaxFragmentSamples> lane_x{}, lane_y{}, lane_pixel{};
+  std::int64_t reach_x = 0, reach_y = 0;
 };
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets);
@@ -126,8 +125,7 @@ using FrontFn = void (*)(const DepthPixel& pixel, const float* opaque, FrontSamp
 /// after another (the sub-tile's sample layout).
 struct FrontBlock {
   const RasterTriangle* triangle = nullptr;
-  const MaskTable* table = nullptr;
-  const SampleOffsets* offsets = nullptr;
+  const SampleOffsets* offsets = nullptr;  ///< the kernel makes its edge tables from them
   const float* opaque = nullptr;
   std::size_t opaque_row_stride = 0;  ///< floats from one row's first pixel to the next's
   std::uint64_t full_mask = 0;
@@ -154,8 +152,8 @@ using FrontBlockFn = int (*)(const FrontBlock& block, FrontPixel* out);
 
 /// Whether every biased edge value at every sample of the block's pixels
 /// fits int32 (the kernel's narrow coverage lanes); from the edge values at
-/// the box's corners and MaskTable::reach, so it may say no to some boxes
-/// whose values do fit.
+/// the box's corners and SampleOffsets' reach, so it may say no to some
+/// boxes whose values do fit.
 bool FrontBlockFitsInt32(const FrontBlock& block);
 
 /// The fused transparent kernel of a Highway target bit (ChooseDepthKernel's
