@@ -583,6 +583,20 @@ scene::Scene LayerScene(std::uint64_t seed) {
   return s;
 }
 
+// The options of the whole-frame tests: an A-buffer frame on two threads.
+RenderOptions FrameOptions(const std::string& isa, int samples, DepthFormat depth, int budget,
+                           int tile_px) {
+  RenderOptions o;
+  o.method = Method::kABuffer;
+  o.samples = samples;
+  o.isa = isa;
+  o.depth = depth;
+  o.abuffer_budget = budget;
+  o.tile_px = tile_px;
+  o.threads = 2;
+  return o;
+}
+
 // One frame of `s` on each tile path, expected identical: the lists, the
 // opaque samples and the list and clip counters. The fast path runs through
 // `kept` when it is given (kept frame memory), the simple one through a fresh
@@ -617,14 +631,8 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnLayersOfPixelSizedTriangles) {
       for (const DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
         const scene::Scene s = LayerScene(200 + ++seed);
         for (const int budget : {2, 32}) {
-          RenderOptions o;
-          o.method = Method::kABuffer;
-          o.samples = samples;
-          o.isa = isa;
-          o.depth = depth;
-          o.abuffer_budget = budget;
-          o.tile_px = seed % 2 == 0 ? 40 : 64;
-          o.threads = 2;
+          const RenderOptions o =
+              FrameOptions(isa, samples, depth, budget, seed % 2 == 0 ? 40 : 64);
           const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
                                    std::to_string(budget);
           FragmentBuffer fast;
@@ -660,14 +668,7 @@ TEST(ABufferFast, FastTilePathEqualsTheSimpleOneOnRandomScenes) {
         for (const int budget : {2, 32}) {
           // 40 px: a partial sub-tile in every tile.
           for (const int tile : {seed % 2 == 0 ? 40 : 64}) {
-            RenderOptions o;
-            o.method = Method::kABuffer;
-            o.samples = samples;
-            o.isa = isa;
-            o.depth = depth;
-            o.abuffer_budget = budget;
-            o.tile_px = tile;
-            o.threads = 2;
+            const RenderOptions o = FrameOptions(isa, samples, depth, budget, tile);
             const std::string what = isa + " samples " + std::to_string(samples) + " budget " +
                                      std::to_string(budget) + " tile " + std::to_string(tile);
             FragmentBuffer fast;
@@ -732,14 +733,8 @@ TEST(ABufferFast, FastOpaquePhaseEqualsTheSimpleOneOnTinyTriangles) {
         ++seed;
         const int cells = seed % 2 == 0 ? 40 : 12;
         const scene::Scene s = TinyTriangleScene(300 + seed, cells);
-        RenderOptions o;
-        o.method = Method::kABuffer;
-        o.samples = samples;
-        o.isa = isa;
-        o.depth = depth;
-        o.abuffer_budget = seed % 3 == 0 ? 2 : 32;
-        o.tile_px = seed % 2 == 0 ? 40 : 64;
-        o.threads = 2;
+        const RenderOptions o = FrameOptions(isa, samples, depth, seed % 3 == 0 ? 2 : 32,
+                                             seed % 2 == 0 ? 40 : 64);
         const std::string what =
             isa + " samples " + std::to_string(samples) + " depth " + std::string(ToString(depth));
         FragmentBuffer fast;
