@@ -91,13 +91,12 @@ struct FarthestLanes {
 // before its opaque fragments go in.
 class FastRun : public ABufferRun {
  public:
-  // `area` is the sub-tile of `tile` whose samples are in the scratch.
+  // `area` is the sub-tile whose lists and samples are in the scratch.
   // `distinct_surfaces`: no two of the transparent triangles are of one
   // surface (SettleList's).
   FastRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
-          ABufferScratch& scratch, const TileRect& tile, const TileRect& area,
-          bool distinct_surfaces)
-      : ABufferRun(context, triangles, scratch, tile, area),
+          ABufferScratch& scratch, const TileRect& area, bool distinct_surfaces)
+      : ABufferRun(context, triangles, scratch, area),
         bounds_(MakeSampleBounds(*context.sample)),
         distinct_surfaces_(distinct_surfaces) {}
 
@@ -468,6 +467,13 @@ SubTileSort SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, cons
   return out;
 }
 
+// The working set of a run over `pixels` lists (ABufferTileResult's
+// pool_bytes): their slots and the sample buffers.
+std::size_t WorkingSetBytes(std::size_t pixels, const ABufferScratch& s) {
+  return pixels * s.replay.size() * sizeof(Fragment) +
+         s.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
+}
+
 // The sub-tile's lists emptied, each in arrival order (its slots stay).
 void ResetLists(std::size_t pixels, ABufferScratch& s) {
   for (std::size_t p = 0; p < pixels; ++p) {
@@ -535,10 +541,8 @@ Fragment* FragmentArena::Reserve(std::size_t n) {
   return chunks_[current_].data.get() + chunks_[current_].size;
 }
 
-void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
-                    std::size_t sample_pixels, ABufferScratch& s) {
-  const std::size_t pixels = list_pixels;
-  const std::size_t samples = sample_pixels * context.sample->sample_x->size();
+void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferScratch& s) {
+  const std::size_t samples = pixels * context.sample->sample_x->size();
   s.depth.assign(samples + kDepthLanePad, ClearDepth(context.sample->format));
   s.owner.assign(samples + kDepthLanePad, kNoHit);
   s.lane_depths.resize(MaskTable::kPadded);
@@ -573,8 +577,7 @@ void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResu
     out = std::copy_n(list.slots, list.count, out);
   }
   scratch.arena.Commit(total);
-  result.pool_bytes = pixels * scratch.replay.size() * sizeof(Fragment) +
-                      scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
+  result.pool_bytes = WorkingSetBytes(pixels, scratch);
 }
 
 void RasterizeABufferTile(const ABufferContext& context,
@@ -583,7 +586,7 @@ void RasterizeABufferTile(const ABufferContext& context,
   const TileRect tile{result.x0, result.y0, result.x1, result.y1};
   constexpr int kSub = kABufferSubTilePx;
   const auto sub_pixels = static_cast<std::size_t>(kSub) * kSub;
-  PrepareScratch(context, sub_pixels, sub_pixels, scratch);
+  PrepareScratch(context, sub_pixels, scratch);
   scratch.front_pixels.resize(kFrontBlockPixels);
   const int columns = (tile.width() + kSub - 1) / kSub;
   const int rows = (tile.height() + kSub - 1) / kSub;
@@ -608,7 +611,7 @@ void RasterizeABufferTile(const ABufferContext& context,
                           std::min(y0 + kSub - 1, tile.y1)};
       ClearSamples(context, area, scratch);
       ResetLists(static_cast<std::size_t>(area.width()) * area.height(), scratch);
-      FastRun run(context, triangles, scratch, area, area, !sorted.repeated_surfaces);
+      FastRun run(context, triangles, scratch, area, !sorted.repeated_surfaces);
       // RunPhases over the sub-tile's triangles: the same phases in the
       // same order, without the ones that miss it.
       const std::size_t part = static_cast<std::size_t>(row) * columns + column;
@@ -633,8 +636,7 @@ void RasterizeABufferTile(const ABufferContext& context,
     }
   }
   scratch.arena.Commit(written);
-  result.pool_bytes = sub_pixels * scratch.replay.size() * sizeof(Fragment) +
-                      scratch.depth.size() * (sizeof(float) + sizeof(std::uint32_t));
+  result.pool_bytes = WorkingSetBytes(sub_pixels, scratch);
 }
 
 }  // namespace tessera::raster::detail

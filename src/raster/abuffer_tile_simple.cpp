@@ -26,7 +26,7 @@ class TileRun : public ABufferRun {
  public:
   TileRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
           ABufferScratch& scratch, const TileRect& tile)
-      : ABufferRun(context, triangles, scratch, tile, tile) {}
+      : ABufferRun(context, triangles, scratch, tile) {}
 
   void Transparent(std::uint32_t i, ListCounts& counts) {
     const ABufferTriangle& tri = tris_[i];
@@ -45,8 +45,7 @@ void RasterizeABufferTileSimple(const ABufferContext& context,
                                 const std::vector<ABufferTriangle>& triangles,
                                 ABufferScratch& scratch, ABufferTileResult& result) {
   const TileRect tile{result.x0, result.y0, result.x1, result.y1};
-  const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
-  PrepareScratch(context, pixels, pixels, scratch);
+  PrepareScratch(context, static_cast<std::size_t>(tile.width()) * tile.height(), scratch);
   TileRun run(context, triangles, scratch, tile);
   RunPhases(run, triangles, tile, result.list_counts);
   CopyOutLists(tile, scratch, result);

@@ -17,19 +17,18 @@
 
 namespace tessera::raster::detail {
 
-/// One tile's run over the lists of `tile` (the pixels scratch.lists holds)
-/// and the per-sample depth and owner of `area`: both the whole tile on the
-/// plain path, both one sub-tile on the fast path. The tile paths derive
-/// from it and add the transparent phase.
+/// One tile's run over the pixels of `area`, whose lists and per-sample
+/// depth and owner the scratch holds: the whole tile on the plain path, one
+/// sub-tile on the fast path. The tile paths derive from it and add the
+/// transparent phase.
 class ABufferRun {
  public:
   ABufferRun(const ABufferContext& context, const std::vector<ABufferTriangle>& triangles,
-             ABufferScratch& scratch, const TileRect& tile, const TileRect& area)
+             ABufferScratch& scratch, const TileRect& area)
       : c_(context),
         sc_(*context.sample),
         tris_(triangles),
         s_(scratch),
-        tile_(tile),
         area_(area),
         samples_(static_cast<int>(sc_.sample_x->size())),
         unit_(std::ldexp(1.0, -sc_.subpixel_bits)),
@@ -146,13 +145,15 @@ class ABufferRun {
     return float_depth_ ? static_cast<float>(d) : StoreDepth(sc_.format, d);
   }
 
-  PixelList& List(int px, int py) {
-    return s_.lists[static_cast<std::size_t>(py - tile_.y0) * tile_.width() + (px - tile_.x0)];
+  // Pixel (px, py)'s index in the area, row-major: its list, and its
+  // samples from SampleBase.
+  std::size_t PixelIndex(int px, int py) const {
+    return static_cast<std::size_t>(py - area_.y0) * area_.width() + (px - area_.x0);
   }
 
-  std::size_t SampleBase(int px, int py) const {
-    return (static_cast<std::size_t>(py - area_.y0) * area_.width() + (px - area_.x0)) * samples_;
-  }
+  PixelList& List(int px, int py) { return s_.lists[PixelIndex(px, py)]; }
+
+  std::size_t SampleBase(int px, int py) const { return PixelIndex(px, py) * samples_; }
 
   // Whether a transparent sample at depth d lies in front of the opaque
   // surface there, in the fragment order (depth, then mesh and primitive).
@@ -185,8 +186,7 @@ class ABufferRun {
   const SampleContext& sc_;
   const std::vector<ABufferTriangle>& tris_;
   ABufferScratch& s_;
-  TileRect tile_;  // the lists' pixels
-  TileRect area_;  // the samples' pixels
+  TileRect area_;  // the pixels of the lists and samples
   int samples_;
   double unit_;       // pixels per sub-pixel unit
   bool float_depth_;  // f32 formats store the float of d, no quantization

@@ -220,10 +220,9 @@ inline glm::dvec3 BaryAt(const RasterTriangle& t, const SamplePoint& p) {
                          EvaluateEdge(t.edges[2], p.x, p.y));
 }
 
-/// `list_pixels` lists of `budget` + 1 slots each emptied, the row of masks
-/// sized; the per-sample depth and owner cleared for `sample_pixels` pixels.
-void PrepareScratch(const ABufferContext& context, std::size_t list_pixels,
-                    std::size_t sample_pixels, ABufferScratch& scratch);
+/// The lists of `pixels` pixels (`budget` + 1 slots each) emptied and their
+/// per-sample depth and owner cleared; the row of masks sized.
+void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferScratch& scratch);
 
 /// Copies the tile's lists (scratch.lists holds the whole tile's), pixels in
 /// row-major order, into the thread's arena and fills `result` (counts,
