@@ -33,25 +33,30 @@ constexpr int kHeight = 1080;
 const int kSampleCounts[] = {4, 8, 16, 32, 64};
 // Bytes a z-buffer keeps per sample: depth, mesh id, prim id, b1, b2.
 constexpr double kZBytesPerSample = 20.0;
-// Z-buffer frames above this many samples would not fit next to the other
-// users of the machine; they are skipped with a message saying so.
-constexpr double kMaxZBufferBytes = 1.5e9;
+// A z-buffer frame runs when its sample arrays take at most this share of
+// the memory available when it starts: the shaded samples (supersampling)
+// and the truth's scene take about as much again, and the machine is
+// shared. 64 samples at 1080p (2.65 GB) need about 11 GB available.
+constexpr double kZBufferShareOfAvailable = 0.25;
 
-// Peak resident set (VmHWM) after resetting it (Linux clear_refs "5"); -1
-// when /proc is not there.
-void ResetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
-double PeakBytes() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
+// The value of "key:" (in kB) in a /proc file as bytes; -1 when there is
+// none (no /proc).
+double ProcBytes(const char* path, const std::string& key) {
+  std::ifstream file(path);
+  std::string word;
+  while (file >> word) {
+    if (word == key) {
       double kb = 0;
-      status >> kb;
+      file >> kb;
       return kb * 1024.0;
     }
   }
   return -1.0;
 }
+
+// Peak resident set (VmHWM) after resetting it (Linux clear_refs "5").
+void ResetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+double PeakBytes() { return ProcBytes("/proc/self/status", "VmHWM:"); }
 
 // CPU time of the process (every thread) in ms: what a frame costs without
 // the time other processes of a shared machine take from its wall time.
@@ -195,8 +200,12 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   s.height = kHeight * ky;
   const int z_samples = kind == Kind::kMsaa ? samples : 1;
   const double z_bytes = static_cast<double>(s.width) * s.height * z_samples * kZBytesPerSample;
-  if (kind != Kind::kABuffer && z_bytes > kMaxZBufferBytes) {
-    state.SkipWithError(("z-buffer of " + std::to_string(z_bytes / 1e9) + " GB skipped").c_str());
+  const double available = ProcBytes("/proc/meminfo", "MemAvailable:");
+  if (kind != Kind::kABuffer && available > 0 && z_bytes > kZBufferShareOfAvailable * available) {
+    char why[128];
+    std::snprintf(why, sizeof why, "z-buffer of %.2f GB skipped: %.1f GB of memory available",
+                  z_bytes / 1e9, available / 1e9);
+    state.SkipWithError(why);
     return;
   }
   RenderOptions options;
