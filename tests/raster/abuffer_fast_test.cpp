@@ -248,6 +248,70 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryBoxShape) {
   }
 }
 
+// The kernel computes depths only for the groups of pixels its coverage
+// pass kept: boxes of which no pixel is covered (nothing written), every
+// pixel is (by the edges, not the full flag) or a single pixel is, on box
+// shapes up to 8 x 8, 16 x 4, 64 x 1 and 1 x 64, in both depth orders.
+TEST(ABufferFast, FusedBlockKernelKeepsNoneOneOrEveryPixelOfABox) {
+  std::mt19937_64 rng(23);
+  for (const DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+    for (const int n : {1, 4, 5, 8, 16, 32, 64}) {
+      const PatternSamples samples(n, format, 8);
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        const detail::DepthKernel kernel = detail::ChooseDepthKernel(target, "test");
+        std::vector<std::array<int, 2>> shapes = {{64, 1}, {1, 64}, {16, 4}};
+        for (int w = 1; w <= 8; w += 1 + w / 4) {
+          for (int h = 1; h <= 8; h += 1 + h / 4) shapes.push_back({w, h});
+        }
+        int trial = 1, singles = 0;
+        for (const auto& [w, h] : shapes) {
+          for (const int kind : {0, 1, 2}) {  // none, every, one pixel covered
+            BlockCase c;
+            while (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) ++trial;
+            ++trial;
+            c.block.x0 = static_cast<int>(rng() % 16) - 4;
+            c.block.y0 = static_cast<int>(rng() % 16) - 4;
+            c.block.x1 = c.block.x0 + w - 1;
+            c.block.y1 = c.block.y0 + h - 1;
+            // Vertices on the 8-bit grid: far off the box; around it with
+            // a margin of 2^16 units (256 px); or a triangle of about half a
+            // pixel at the box's pixel (px, py) (4 px margin off the rest).
+            const std::int64_t px = c.block.x0 + static_cast<int>(rng() % w);
+            const std::int64_t py = c.block.y0 + static_cast<int>(rng() % h);
+            std::array<detail::FixedPoint, 3> v;
+            if (kind == 0) {
+              v = {{{20000, 20000}, {30000, 20000}, {20000, 30000}}};
+            } else if (kind == 1) {
+              v = {{{-65536, -65536}, {131072, -65536}, {-65536, 131072}}};
+            } else {
+              v = {{{px * 256 + 20, py * 256 + 20},
+                    {px * 256 + 240, py * 256 + 20},
+                    {px * 256 + 20, py * 256 + 240}}};
+            }
+            if (detail::TwiceSignedArea(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+            c.t.edges = detail::MakeTriangleEdges(v);
+            PrepareBlock(samples, kernel, w + static_cast<int>(rng() % 2), rng, c);
+            const std::string where = Where(target, n, c.block) + " kind " + std::to_string(kind);
+            ExpectBlockMatches(samples, kernel, c.block, where);
+            if (HasFatalFailure()) return;
+            std::vector<detail::FrontPixel> pixels(detail::kFrontBlockPixels);
+            const int count = kernel.front_block(c.block, pixels.data());
+            if (kind == 0) {
+              EXPECT_EQ(count, 0) << where;
+            } else if (kind == 1) {
+              EXPECT_EQ(count, w * h) << where;
+            } else {  // a sparse pattern may miss the triangle
+              EXPECT_LE(count, 1) << where;
+              singles += count;
+            }
+          }
+        }
+        EXPECT_GT(singles, 0) << "target " << target << " n=" << n;
+      }
+    }
+  }
+}
+
 // The largest biased edge value over the samples of the box, by brute force.
 std::int64_t LargestEdgeValue(const detail::FrontBlock& b, const PatternSamples& samples) {
   std::int64_t largest = 0;
