@@ -256,14 +256,25 @@ HWY_INLINE void CoverGroups(const FrontBlock& b, const FrontTables<kSamples, kCo
                             CoveredGroups& out) {
   using Tables = FrontTables<kSamples, kCoverage>;
   constexpr std::size_t kLanes = Tables::kLanes, kPixels = Tables::kPixels;
+  const DW dw;
+  const DWI dwi;
+  const DWU dwu;
+  [[maybe_unused]] const auto minus_one = hn::Set(dwi, -1);  // x >= 0 as x > -1
+  // The int32 lanes' step from a group to the next, modulo 2^32: added to
+  // vectors of the edge values, not broadcast per group.
+  hn::Vec<DWU> step32[3];
+  for (int e = 0; e < 3; ++e) {
+    step32[e] = hn::Set(dwu, static_cast<std::uint32_t>(f.step_x[e] *
+                                                        static_cast<std::int64_t>(kPixels)));
+  }
   std::int64_t row_at[3] = {f.row_at[0], f.row_at[1], f.row_at[2]};
   int m = 0;
   for (int row = 0; row <= b.y1 - b.y0; ++row) {
     // The edge values at the group's first pixel: exact int64, or modulo
     // 2^32 for the int32 lanes (exact there by FrontBlockFitsInt32).
     std::int64_t at[3] = {row_at[0], row_at[1], row_at[2]};
-    std::uint32_t at32[3];
-    for (int e = 0; e < 3; ++e) at32[e] = static_cast<std::uint32_t>(row_at[e]);
+    hn::Vec<DWU> at32[3];
+    for (int e = 0; e < 3; ++e) at32[e] = hn::Set(dwu, static_cast<std::uint32_t>(row_at[e]));
     for (int g = 0; g < f.groups; ++g) {
       std::uint64_t word = f.full_word;
       if constexpr (kCoverage == FrontCoverage::kInt64) {
@@ -274,25 +285,17 @@ HWY_INLINE void CoverGroups(const FrontBlock& b, const FrontTables<kSamples, kCo
         }
       }
       if constexpr (kCoverage == FrontCoverage::kInt32) {
-        const DW dw;
-        const DWI dwi;
-        const DWU dwu;
-        const auto minus_one = hn::Set(dwi, -1);  // x >= 0 as x > -1
         word = 0;
-        const auto v0 = hn::Set(dwu, at32[0]), v1 = hn::Set(dwu, at32[1]);
-        const auto v2 = hn::Set(dwu, at32[2]);
         for (std::size_t v = 0; v < f.Vectors(); ++v) {
           const std::size_t k = v * kLanes;
-          const auto e0 = hn::Add(v0, hn::Load(dwu, f.lanes32[0] + k));
-          const auto e1 = hn::Add(v1, hn::Load(dwu, f.lanes32[1] + k));
-          const auto e2 = hn::Add(v2, hn::Load(dwu, f.lanes32[2] + k));
+          const auto e0 = hn::Add(at32[0], hn::Load(dwu, f.lanes32[0] + k));
+          const auto e1 = hn::Add(at32[1], hn::Load(dwu, f.lanes32[1] + k));
+          const auto e2 = hn::Add(at32[2], hn::Load(dwu, f.lanes32[2] + k));
           // All three >= 0 exactly when their bitwise or is.
           const auto any = hn::BitCast(dwi, hn::Or(hn::Or(e0, e1), e2));
           word |= MaskWord(hn::RebindMask(dw, hn::Gt(any, minus_one))) << k;
         }
-        for (int e = 0; e < 3; ++e) {
-          at32[e] += static_cast<std::uint32_t>(f.step_x[e] * static_cast<std::int64_t>(kPixels));
-        }
+        for (int e = 0; e < 3; ++e) at32[e] = hn::Add(at32[e], step32[e]);
       }
       if constexpr (kPixels > 1) {  // the pixels in the box
         const int px = b.x0 + g * static_cast<int>(kPixels);
