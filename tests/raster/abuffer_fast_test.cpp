@@ -181,6 +181,20 @@ bool RandomBlockTriangle(std::mt19937_64& rng, std::int64_t lo, std::int64_t hi,
   return true;
 }
 
+// A triangle of RandomBlockTriangle (~20 px, the first that has an area
+// from `trial` on; trial left past it) and a w x h box at a random origin
+// near the triangle.
+BlockCase RandomBoxCase(std::mt19937_64& rng, int& trial, int w, int h) {
+  BlockCase c;
+  while (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) ++trial;
+  ++trial;
+  c.block.x0 = static_cast<int>(rng() % 16) - 4;
+  c.block.y0 = static_cast<int>(rng() % 16) - 4;
+  c.block.x1 = c.block.x0 + w - 1;
+  c.block.y1 = c.block.y0 + h - 1;
+  return c;
+}
+
 std::string Where(std::int64_t target, int n, const detail::FrontBlock& b) {
   return "target " + std::to_string(target) + " n=" + std::to_string(n) + " box " +
          std::to_string(b.x0) + ".." + std::to_string(b.x1) + " x " + std::to_string(b.y0) +
@@ -230,13 +244,7 @@ TEST(ABufferFast, FusedBlockKernelEqualsTheScalarReferenceOnEveryBoxShape) {
         int trial = 0;
         for (const auto& [w, h] : shapes) {
           for (const bool full : {false, true}) {
-            BlockCase c;
-            while (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) ++trial;
-            ++trial;
-            c.block.x0 = static_cast<int>(rng() % 16) - 4;
-            c.block.y0 = static_cast<int>(rng() % 16) - 4;
-            c.block.x1 = c.block.x0 + w - 1;
-            c.block.y1 = c.block.y0 + h - 1;
+            BlockCase c = RandomBoxCase(rng, trial, w, h);
             c.block.full = full;
             PrepareBlock(samples, kernel, w + static_cast<int>(rng() % 2), rng, c);
             ExpectBlockMatches(samples, kernel, c.block, Where(target, n, c.block));
@@ -266,13 +274,7 @@ TEST(ABufferFast, FusedBlockKernelKeepsNoneOneOrEveryPixelOfABox) {
         int trial = 1, singles = 0;
         for (const auto& [w, h] : shapes) {
           for (const int kind : {0, 1, 2}) {  // none, every, one pixel covered
-            BlockCase c;
-            while (!RandomBlockTriangle(rng, -1500, 4500, trial, c.t)) ++trial;
-            ++trial;
-            c.block.x0 = static_cast<int>(rng() % 16) - 4;
-            c.block.y0 = static_cast<int>(rng() % 16) - 4;
-            c.block.x1 = c.block.x0 + w - 1;
-            c.block.y1 = c.block.y0 + h - 1;
+            BlockCase c = RandomBoxCase(rng, trial, w, h);
             // Vertices on the 8-bit grid: far off the box; around it with
             // a margin of 2^16 units (256 px); or a triangle of about half a
             // pixel at the box's pixel (px, py) (4 px margin off the rest).
