@@ -16,11 +16,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "api/api.h"
+#include "detail/common.h"
 #include "raster/raster.h"
 #include "shade/shade.h"
 
@@ -38,25 +38,6 @@ constexpr double kZBytesPerSample = 20.0;
 // and the truth's scene take about as much again, and the machine is
 // shared. 64 samples at 1080p (2.65 GB) need about 11 GB available.
 constexpr double kZBufferShareOfAvailable = 0.25;
-
-// The value of "key:" (in kB) in a /proc file as bytes; -1 when there is
-// none (no /proc).
-double ProcBytes(const char* path, const std::string& key) {
-  std::ifstream file(path);
-  std::string word;
-  while (file >> word) {
-    if (word == key) {
-      double kb = 0;
-      file >> kb;
-      return kb * 1024.0;
-    }
-  }
-  return -1.0;
-}
-
-// Peak resident set (VmHWM) after resetting it (Linux clear_refs "5").
-void ResetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
-double PeakBytes() { return ProcBytes("/proc/self/status", "VmHWM:"); }
 
 // CPU time of the process (every thread) in ms: what a frame costs without
 // the time other processes of a shared machine take from its wall time.
@@ -200,7 +181,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   s.height = kHeight * ky;
   const int z_samples = kind == Kind::kMsaa ? samples : 1;
   const double z_bytes = static_cast<double>(s.width) * s.height * z_samples * kZBytesPerSample;
-  const double available = ProcBytes("/proc/meminfo", "MemAvailable:");
+  const double available = bench::AvailableMemoryBytes();
   if (kind != Kind::kABuffer && available > 0 && z_bytes > kZBufferShareOfAvailable * available) {
     char why[128];
     std::snprintf(why, sizeof why, "z-buffer of %.2f GB skipped: %.1f GB of memory available",
@@ -216,7 +197,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   const shade::ShadeOptions shading{shade::Shading::kFlat, {}, 0};
   api::Frame frame;
   double raster_ms = 0, resolve_ms = 0, raster_cpu_ms = 0;
-  ResetPeak();
+  bench::ResetPeakRss();
   // One frame before the timed ones: a renderer's first frame also grows
   // the memory it keeps (its workspaces and the frame's buffers, touched
   // page by page), which every later frame reuses. The timed frames are the
@@ -248,7 +229,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   state.counters["raster_ms"] = raster_ms / n;
   state.counters["raster_cpu_ms"] = raster_cpu_ms / n;
   state.counters["resolve_ms"] = resolve_ms / n;
-  state.counters["peak_rss_mb"] = PeakBytes() / 1e6;
+  state.counters["peak_rss_mb"] = bench::PeakRssBytes() / 1e6;
   const double pixels = static_cast<double>(kWidth) * kHeight;
   if (frame.fragments) {
     const auto& c = frame.stats.counts;
@@ -309,15 +290,5 @@ void Register() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  try {
-    Register();
-  } catch (const tessera::Error& e) {
-    std::fprintf(stderr, "abuffer_bench: %s\n", e.what());
-    return 1;
-  }
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return tessera::bench::Main(argc, argv, "abuffer_bench", Register);
 }

@@ -197,14 +197,15 @@ std::optional<api::Frame> RunFrames(benchmark::State& state, const api::Renderer
 
 namespace {
 
-// A "Key:   1234 kB" line of /proc/self/status in bytes, -1 when absent.
-double StatusBytes(const std::string& wanted) {
-  std::ifstream status("/proc/self/status");
+// A "Key:   1234 kB" line of a /proc file (/proc/self/status,
+// /proc/meminfo) in bytes, -1 when absent.
+double ProcBytes(const char* path, const std::string& wanted) {
+  std::ifstream file(path);
   std::string key;
-  while (status >> key) {
+  while (file >> key) {
     if (key == wanted) {
       double kb = 0;
-      status >> kb;
+      file >> kb;
       return kb * 1024.0;
     }
   }
@@ -225,8 +226,9 @@ bool ResetPeakRss() {
   return static_cast<bool>(clear_refs);
 }
 
-double PeakRssBytes() { return StatusBytes("VmHWM:"); }
-double CurrentRssBytes() { return StatusBytes("VmRSS:"); }
+double PeakRssBytes() { return ProcBytes("/proc/self/status", "VmHWM:"); }
+double CurrentRssBytes() { return ProcBytes("/proc/self/status", "VmRSS:"); }
+double AvailableMemoryBytes() { return ProcBytes("/proc/meminfo", "MemAvailable:"); }
 
 int Main(int argc, char** argv, const char* binary, const std::function<void()>& add) {
   benchmark::Initialize(&argc, argv);

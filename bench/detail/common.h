@@ -93,6 +93,9 @@ bool ResetPeakRss();
 /// -1 when /proc does not say.
 double PeakRssBytes();
 double CurrentRssBytes();
+/// Memory the system could give this process without swapping, in bytes
+/// (MemAvailable of /proc/meminfo); -1 when /proc does not say.
+double AvailableMemoryBytes();
 
 /// A benchmark binary's main(): initializes Google Benchmark, calls `add`
 /// (which registers the cases; an Error there is printed as "<binary>: ..."
