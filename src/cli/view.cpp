@@ -303,7 +303,8 @@ int RunView(const ViewArgs& args) {
       st.shot = false;
     }
     if (!args.common.quiet) {
-      std::fprintf(stderr, "tessera: view: %s%s\n", status.c_str(),
+      // Frames count from 0, as --screenshot-dir numbers its files.
+      std::fprintf(stderr, "tessera: view: frame %d: %s%s\n", frames, status.c_str(),
                    source.rebuilt() ? "  (new renderer)" : "");
     }
     if (++frames == args.frames) break;

@@ -160,6 +160,37 @@ Png ReadPng(const fs::path& path) {
   return out;
 }
 
+/// One frame of the viewer: the screenshot, and the status line of its log
+/// line with the frame time removed. The status the window shows is cut at
+/// the window's edge (33 glyphs at 200 px: the knobs after the triangle
+/// counts do not fit) and starts with the frame time, which two frames can
+/// share by chance, so the knobs are asserted from the log, not the pixels.
+struct ViewFrame {
+  Png png;
+  std::string status;
+  bool new_renderer = false;  ///< the log says this frame built a new renderer
+  std::vector<std::uint8_t> Picture() const { return png.Picture(); }
+  bool Shows(const std::string& words) const {
+    return status.find(words) != std::string::npos;
+  }
+};
+
+/// Frame `index`'s log line, "tessera: view: frame N: T ms  STATUS[  (new
+/// renderer)]", into `frame`; false (and a failed expectation) when the line
+/// is not that.
+bool ParseFrameLine(const std::string& line, std::size_t index, ViewFrame& frame) {
+  static const std::regex kLine(
+      R"(tessera: view: frame (\d+): [0-9.]+ ms  (.*?)(  \(new renderer\))?)");
+  std::smatch m;
+  const bool ok = std::regex_match(line, m, kLine) && m[1] == std::to_string(index);
+  EXPECT_TRUE(ok) << "log line of frame " << index << ": " << line;
+  if (ok) {
+    frame.status = m[2].str();
+    frame.new_renderer = m[3].matched;
+  }
+  return ok;
+}
+
 std::vector<fs::path> Frames(const fs::path& dir) {
   static const std::regex kName(R"(frame-\d{6}\.png)");
   std::vector<fs::path> frames;
@@ -223,12 +254,20 @@ class ViewSession {
                         " >/dev/null 2>&1").c_str()) == 0;
   }
   /// The next frame the viewer saves (it saves one per change of state, in
-  /// order), read once it is complete; empty after 20 s without it.
-  Png Settle() {
+  /// order) and its log line, read once both are complete; an empty frame
+  /// after 20 s without them. The log line is written after the screenshot,
+  /// so waiting for it also orders the two.
+  ViewFrame Settle() {
     const auto end = Clock::now() + std::chrono::seconds(20);
     while (Clock::now() < end) {
-      const std::vector<fs::path> frames = Frames(dir_);
-      if (frames.size() > seen_) return ReadPng(frames[seen_++]);
+      const std::vector<std::string> lines = FrameLines();
+      if (lines.size() > seen_ && Frames(dir_).size() > seen_) {
+        ViewFrame frame;
+        frame.png = ReadPng(Frames(dir_)[seen_]);
+        ParseFrameLine(lines[seen_], seen_, frame);
+        ++seen_;
+        return frame;
+      }
       std::this_thread::sleep_for(milliseconds(25));
     }
     return {};
@@ -236,7 +275,7 @@ class ViewSession {
   /// Frames saved so far, and how many of them Settle returned.
   std::size_t saved() const { return Frames(dir_).size(); }
   std::size_t seen() const { return seen_; }
-  Png Key(const std::string& key) {
+  ViewFrame Key(const std::string& key) {
     EXPECT_TRUE(Xdo("key " + key)) << "xdotool key " << key;
     return Settle();
   }
@@ -298,8 +337,8 @@ class CliViewSession : public ::testing::Test {
     view_ = std::make_unique<ViewSession>(x_->display(), dir_, "--cull none --threads 1");
     ASSERT_TRUE(view_->process().started());
     first_ = view_->Settle();
-    ASSERT_EQ(first_.width, kWidth) << "no first frame within 20 s";
-    ASSERT_EQ(first_.height, kHeight);
+    ASSERT_EQ(first_.png.width, kWidth) << "no first frame within 20 s";
+    ASSERT_EQ(first_.png.height, kHeight);
     // Keyboard focus follows the pointer on a server without a window manager.
     ASSERT_TRUE(view_->Xdo("search --sync --name \"tessera view\" mousemove --window %1 100 75"));
   }
@@ -317,29 +356,40 @@ class CliViewSession : public ::testing::Test {
     EXPECT_EQ(WEXITSTATUS(view_->process().status()), 0);
     // One frame per change of state: nothing was rendered that was not asked.
     EXPECT_EQ(view_->saved(), view_->seen());
+    EXPECT_EQ(view_->FrameLines().size(), view_->seen());
   }
 
   fs::path dir_;
   std::unique_ptr<XServer> x_;
   std::unique_ptr<ViewSession> view_;
-  Png first_;  ///< depth test on, no culling, flat shading, f32-reversed
+  ViewFrame first_;  ///< depth test on, no culling, flat shading, f32-reversed
 };
 
 TEST_F(CliViewSession, ShadingDepthFormatAndCameraKeysChangeTheFrame) {
+  EXPECT_TRUE(first_.Shows("drawn 12 backface 0  depth test on  cull none  flat  f32-reversed"))
+      << first_.status;
   // Culling a closed cube's back faces changes nothing the depth test shows,
-  // only the status line (which counts the culled triangles).
-  const Png culled = view_->Key("b");
-  ASSERT_EQ(culled.width, kWidth);
+  // only the status line, whose triangle counts are in the part the window
+  // shows.
+  const ViewFrame culled = view_->Key("b");
+  ASSERT_EQ(culled.png.width, kWidth);
   EXPECT_EQ(culled.Picture(), first_.Picture());
-  EXPECT_NE(culled.Status(), first_.Status());
+  EXPECT_NE(culled.png.Status(), first_.png.Status());
+  EXPECT_TRUE(culled.Shows("cull backface  flat  f32-reversed")) << culled.status;
+  EXPECT_FALSE(culled.Shows("backface 0 ")) << culled.status;
   // Shading: flat → gouraud differs; four more steps come back to flat.
-  EXPECT_NE(view_->Key("s").Picture(), first_.Picture());
+  const ViewFrame gouraud = view_->Key("s");
+  EXPECT_NE(gouraud.Picture(), first_.Picture());
+  EXPECT_TRUE(gouraud.Shows("cull backface  gouraud  f32-reversed")) << gouraud.status;
   for (int i = 0; i < 3; ++i) view_->Key("s");
-  EXPECT_EQ(view_->Key("s").Picture(), first_.Picture());
+  const ViewFrame flat = view_->Key("s");
+  EXPECT_EQ(flat.Picture(), first_.Picture());
+  EXPECT_EQ(flat.status, culled.status);
   // Depth format: the line changes, the picture of a lone cube does not.
-  const Png f32 = view_->Key("f");
+  const ViewFrame f32 = view_->Key("f");
   EXPECT_EQ(f32.Picture(), first_.Picture());
-  EXPECT_NE(f32.Status(), culled.Status());
+  EXPECT_TRUE(f32.Shows("cull backface  flat  f32") && !f32.Shows("f32-reversed"))
+      << f32.status;
   // Wheel up zooms in: the cube grows; 'r' returns to the scene's camera.
   ASSERT_TRUE(view_->Xdo("click 4"));
   EXPECT_NE(view_->Settle().Picture(), first_.Picture());
@@ -354,21 +404,25 @@ TEST_F(CliViewSession, KeepsItsRendererUntilTheRenderOptionsChange) {
   // Shading and the camera are not render options: the renderer of the
   // first frame draws them. Backface culling and the depth format are: each
   // builds a new renderer, which the frames after it keep.
-  EXPECT_NE(view_->Key("s").Picture(), first_.Picture());  // shading
-  ASSERT_TRUE(view_->Xdo("click 4"));                       // zoom in
-  EXPECT_NE(view_->Settle().Picture(), first_.Picture());
-  EXPECT_NE(view_->Key("b").Status(), first_.Status());     // cull: new renderer
-  view_->Key("r");                                          // camera home
-  EXPECT_NE(view_->Key("f").Status(), first_.Status());     // depth format: new renderer
-  view_->Key("s");
+  std::vector<ViewFrame> frames = {first_};
+  frames.push_back(view_->Key("s"));  // shading
+  ASSERT_TRUE(view_->Xdo("click 4"));  // zoom in
+  frames.push_back(view_->Settle());
+  frames.push_back(view_->Key("b"));  // cull: new renderer
+  frames.push_back(view_->Key("r"));  // camera home
+  frames.push_back(view_->Key("f"));  // depth format: new renderer
+  frames.push_back(view_->Key("s"));
+  EXPECT_NE(frames[1].Picture(), first_.Picture());
+  EXPECT_NE(frames[2].Picture(), frames[1].Picture());
+  EXPECT_TRUE(frames[3].Shows("cull backface  gouraud  f32-reversed")) << frames[3].status;
+  EXPECT_TRUE(frames[5].Shows("cull backface  gouraud  f32") &&
+              !frames[5].Shows("f32-reversed"))
+      << frames[5].status;
   ExpectQuitKeyCloses();
-  const std::vector<std::string> lines = view_->FrameLines();
-  ASSERT_EQ(lines.size(), view_->seen());
-  ASSERT_EQ(lines.size(), 7u);
-  for (std::size_t i = 0; i < lines.size(); ++i) {
+  ASSERT_EQ(view_->FrameLines().size(), 7u);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
     const bool expect_new = i == 0 || i == 3 || i == 5;
-    EXPECT_EQ(lines[i].find("(new renderer)") != std::string::npos, expect_new)
-        << "frame " << i << ": " << lines[i];
+    EXPECT_EQ(frames[i].new_renderer, expect_new) << "frame " << i << ": " << frames[i].status;
   }
 }
 
