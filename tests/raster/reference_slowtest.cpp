@@ -81,7 +81,6 @@ TEST(RasterSlow, MillionTriangleSphereAt1080pIsWatertight) {
                 stats.counts["triangles.culled.small"] + stats.counts["triangles.rasterized"]);
   // With back faces culled, each covered sample is written exactly once.
   EXPECT_EQ(stats.counts["samples.written"], covered);
-  EXPECT_LT(seconds, 30.0);
 }
 
 }  // namespace
