@@ -169,6 +169,7 @@ nlohmann::json OptionsJson(const RenderOptions& options) {
   return {{"engine", ToString(options.engine)},
           {"isa", options.isa},
           {"depth", ToString(options.depth)},
+          {"precision", ToString(options.precision)},
           {"subpixel_bits", options.subpixel_bits},
           {"cull", CullToString(options.cull)},
           {"front_face", options.front_face == FrontFace::kCcw ? "ccw" : "cw"},

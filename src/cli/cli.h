@@ -34,9 +34,10 @@ struct CommonArgs {
   std::string stats_path;
   std::string shading;  ///< empty: the scene file's "shading", else flat
   bool quiet = false;
-  // Unset: the scene file's "method", "samples", "abuffer_budget", else
-  // zbuffer, 1 and RenderOptions' defaults.
+  // Unset: the scene file's "method", "precision", "samples",
+  // "abuffer_budget", else zbuffer and RenderOptions' defaults.
   std::optional<std::string> method;
+  std::optional<std::string> precision;
   std::optional<int> samples;
   bool no_depth_test = false;
   std::optional<int> abuffer_budget;

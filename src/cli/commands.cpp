@@ -77,6 +77,13 @@ RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
   } else if (s != nullptr && s->method) {
     o.method = *s->method;
   }
+  if (a.precision) {
+    const auto precision = ParsePrecision(*a.precision);
+    if (!precision) Fail("--precision", "'" + *a.precision + "' is not fast or exact");
+    o.precision = *precision;
+  } else if (s != nullptr && s->precision) {
+    o.precision = *s->precision;
+  }
   if (a.samples && !SamplePattern::Standard(*a.samples)) {
     Fail("--samples", std::to_string(*a.samples) + " is not one of 1, 2, 4, 8, 16, 32, 64");
   }

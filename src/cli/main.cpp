@@ -41,6 +41,10 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
   cmd.add_option("--method", a.method,
                  "Visibility method: zbuffer, abuffer, painter, bsp, warnock, hidden-line "
                  "(default: the scene file's \"method\", else zbuffer)");
+  cmd.add_option("--precision", a.precision,
+                 "Depth contract of the z-buffer: fast (fp32 from the snapped vertices) or "
+                 "exact (the plane in double) (default: the scene file's \"precision\", else " +
+                     std::string(tessera::ToString(tessera::RenderOptions{}.precision)) + ")");
   cmd.add_option("--samples", a.samples,
                  "Samples per pixel (A-buffer: coverage bits): 1, 2, 4, 8, 16, 32, 64 "
                  "(default: the scene file's \"samples\", else 1)");

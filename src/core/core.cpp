@@ -81,6 +81,16 @@ double DepthResolution(DepthFormat format, double d) {
 
 // --- engines ---------------------------------------------------------------
 
+std::string_view ToString(Precision precision) {
+  return precision == Precision::kFast ? "fast" : "exact";
+}
+
+std::optional<Precision> ParsePrecision(std::string_view text) {
+  if (text == "fast") return Precision::kFast;
+  if (text == "exact") return Precision::kExact;
+  return std::nullopt;
+}
+
 std::string_view ToString(Engine engine) {
   return engine == Engine::kTiled ? "tiled" : "reference";
 }

@@ -220,6 +220,17 @@ enum class Engine { kReference, kTiled };
 std::string_view ToString(Engine engine);
 std::optional<Engine> ParseEngine(std::string_view text);
 
+/// How depth is evaluated at a sample (DESIGN's precision contracts,
+/// docs/verification.md): kExact evaluates the triangle's depth plane in
+/// double and rounds once to the stored format (the oracle); kFast rounds the
+/// plane at the snapped vertices to fp32 once per triangle and interpolates
+/// in fp32 from the exact integer edge values. Coverage and order are the
+/// same in both.
+enum class Precision { kFast, kExact };
+std::string_view ToString(Precision precision);
+/// Parses fast, exact.
+std::optional<Precision> ParsePrecision(std::string_view text);
+
 /// Which visibility method computes the frame: the image-space z-buffer
 /// (raster/), the A-buffer (raster/, per-pixel fragment lists), or one of the
 /// lecture's object-space methods (visibility/).
@@ -240,6 +251,7 @@ struct RenderOptions {
   Engine engine = Engine::kTiled;
   std::string isa = "auto";                ///< SIMD target: auto, scalar, sse4, avx2, avx512
   DepthFormat depth = DepthFormat::kF32Reversed;
+  Precision precision = Precision::kFast;  ///< z-buffer depth contract
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
   std::uint32_t cull = kCullFrustum;       ///< CullFlags
   FrontFace front_face = FrontFace::kCcw;

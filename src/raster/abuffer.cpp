@@ -495,6 +495,8 @@ void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptio
   arena.execute([&] { RunFrame(f, context, out, stats); });
   stats.counts["threads"] = threads;
   stats.info["engine"] = "abuffer";
+  // The A-buffer evaluates the exact contract whatever options.precision says.
+  stats.info["precision"] = std::string(ToString(Precision::kExact));
   stats.info["isa"] = context.kernel.name;
 }
 

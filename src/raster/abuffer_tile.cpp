@@ -283,7 +283,8 @@ class FastRun : public ABufferRun {
       }
     }
     if (any_nan) return false;
-    const float nearest = NearestBlockDepth(t, sc_.subpixel_bits, bounds_, box, sc_.format);
+    const float nearest = NearestBlockDepth(t, sc_.subpixel_bits, bounds_, box, sc_.format,
+                                            Precision::kExact);
     return Closer(sc_.format, farthest, nearest);
   }
 

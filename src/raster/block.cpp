@@ -86,7 +86,7 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 }
 
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
-                        const PixelRect& block, DepthFormat format) {
+                        const PixelRect& block, DepthFormat format, Precision precision) {
   const double unit = std::ldexp(1.0, -bits);  // exact conversions: |fixed| < 2^30
   const double xs[2] = {static_cast<double>(SampleToFixed(block.x0, bounds.ox_min, bits)) * unit,
                         static_cast<double>(SampleToFixed(block.x1, bounds.ox_max, bits)) * unit};
@@ -108,7 +108,8 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
   // minus one): each value is within 5 u · scale + O(u²) of the exact plane,
   // u = 2^-53, at a sample and at a corner alike. 2^-48 · scale (= 32 u ·
   // scale) covers both with room to spare.
-  const double margin = std::ldexp(scale, -48);
+  const double margin = std::ldexp(scale, -48) +
+                        (precision == Precision::kFast && t.fast.finite ? t.fast.bound : 0.0);
   nearest = reversed ? nearest + margin : nearest - margin;
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }

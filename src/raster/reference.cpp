@@ -31,7 +31,8 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
   const std::string where = detail::SceneWhere(scene);
   detail::SampleContext sample_context{context.width,     context.subpixel_bits,
                                        options.depth,     &context.sample_x,
-                                       &context.sample_y, options.depth_test};
+                                       &context.sample_y, options.depth_test,
+                                       options.precision};
   const glm::dmat4 view_projection = detail::ViewProjection(scene, options);
   for (const char* key : {"raster.vertex", "raster.setup", "raster.tiles"}) {
     // Reported even for an empty scene; raster.vertex stays 0: setup
@@ -70,6 +71,7 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
   stats.Add("samples.written", written);
   stats.info["engine"] = "reference";
   stats.info["isa"] = "scalar";
+  stats.info["precision"] = std::string(ToString(options.precision));
 }
 
 }  // namespace

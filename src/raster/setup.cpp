@@ -180,6 +180,7 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
   }
   t.prim = prim;
   t.front = front;
+  SetFastDepth(t, bits);
   return Fate::kRasterized;
 }
 
@@ -232,6 +233,41 @@ bool MakeDepthPlane(const std::array<glm::dvec3, 3>& p, DepthPlane& plane) {
   if (!std::isfinite(ddx) || !std::isfinite(ddy)) return false;
   plane = DepthPlane{p[0].x, p[0].y, p[0].z, ddx, ddy};
   return true;
+}
+
+void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
+  // Edge k runs from vertex k+1 to vertex k+2 (MakeTriangleEdges).
+  const Edge* from_vertex[3] = {&t.edges[2], &t.edges[0], &t.edges[1]};
+  double z[3], scale = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double x = FixedToPixels(from_vertex[k]->x0, subpixel_bits);
+    const double y = FixedToPixels(from_vertex[k]->y0, subpixel_bits);
+    z[k] = t.depth.Evaluate(x, y);
+    scale = std::max(scale, std::fabs(t.depth.d0) + std::fabs((x - t.depth.x0) * t.depth.ddx) +
+                                std::fabs((y - t.depth.y0) * t.depth.ddy));
+  }
+  FastDepth& f = t.fast;
+  f.z0 = static_cast<float>(z[0]);
+  f.dz1 = static_cast<float>(z[1]) - f.z0;
+  f.dz2 = static_cast<float>(z[2]) - f.z0;
+  // e0 at v0 is the doubled area (an integer below 2^62).
+  const std::int64_t area2 =
+      EvaluateEdge(t.edges[0], from_vertex[0]->x0, from_vertex[0]->y0);
+  f.twice_area = static_cast<float>(static_cast<double>(area2));
+  // Terms below 2^100 keep every product and sum of a sample finite.
+  const float kLargest = std::ldexp(1.0f, 100);
+  f.finite = std::fabs(f.z0) < kLargest && std::fabs(f.dz1) < kLargest &&
+             std::fabs(f.dz2) < kLargest;
+  // docs/verification.md derives |fast - plane| <= u (2M + 7Δ) + O(u²),
+  // u = 2^-24, M the largest |z_k|, Δ the largest |z_k - z_0|; the factor
+  // 1 + 2^-10 holds the second-order terms, and 2^-48 · scale the double
+  // evaluations of the plane (5 roundings each at a vertex and at the
+  // sample, as NearestBlockDepth's margin).
+  const double m = std::max({std::fabs(z[0]), std::fabs(z[1]), std::fabs(z[2])});
+  const double delta = std::max(std::fabs(z[1] - z[0]), std::fabs(z[2] - z[0]));
+  f.bound = f.finite ? std::ldexp((2.0 * m + 7.0 * delta) * (1.0 + std::ldexp(1.0, -10)), -24) +
+                           std::ldexp(scale, -48)
+                     : 0.0;
 }
 
 bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const FixedPoint& hi) {

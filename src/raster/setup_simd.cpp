@@ -209,7 +209,8 @@ void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
 }
 
 // The record of lane j, as SetupPiece builds it (emplace_back, then fields).
-void AppendRecord(const Lanes& l, int j, std::uint32_t prim, std::vector<RasterTriangle>& out) {
+void AppendRecord(const Lanes& l, int j, std::uint32_t prim, int bits,
+                  std::vector<RasterTriangle>& out) {
   RasterTriangle& t = out.emplace_back();
   for (int e = 0; e < 3; ++e) {
     t.edges[e] = Edge{l.x0[e][j], l.y0[e][j], l.dx[e][j], l.dy[e][j], l.bias[e][j]};
@@ -229,6 +230,7 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, std::vector<RasterT
   t.bary[2][3 - second] = 1.0;
   t.prim = prim;
   t.front = l.front[j] != 0;
+  SetFastDepth(t, bits);
 }
 
 void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
@@ -244,7 +246,7 @@ void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
       const std::uint32_t prim = packet.prim[first + j];
       switch (out.fate[j]) {
         case kLaneRasterized:
-          AppendRecord(out, j, prim, batch.triangles);
+          AppendRecord(out, j, prim, context.subpixel_bits, batch.triangles);
           ++batch.counts.rasterized;
           break;
         case kLaneZeroArea:

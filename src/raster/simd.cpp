@@ -98,12 +98,20 @@ hn::Vec<DD> LoadDepth(const float* p, std::size_t n) {
 
 struct TriangleLanes {
   hn::Vec<DD> x0, y0, d0, ddx, ddy, inv_w[3], b1[3], b2[3];
+  hn::Vec<DF> z0, dz1, dz2, twice_area;  // the fast contract's terms
+  bool fast = false;  // depth by the fast contract (else the exact plane)
   std::int64_t bias[3];
 };
 
-TriangleLanes MakeTriangleLanes(const RasterTriangle& t) {
+TriangleLanes MakeTriangleLanes(const RasterTriangle& t, Precision precision) {
   const DD dd;
+  const DF df;
   TriangleLanes l;
+  l.fast = precision == Precision::kFast && t.fast.finite;
+  l.z0 = hn::Set(df, t.fast.z0);
+  l.dz1 = hn::Set(df, t.fast.dz1);
+  l.dz2 = hn::Set(df, t.fast.dz2);
+  l.twice_area = hn::Set(df, t.fast.twice_area);
   l.x0 = hn::Set(dd, t.depth.x0);
   l.y0 = hn::Set(dd, t.depth.y0);
   l.d0 = hn::Set(dd, t.depth.d0);
@@ -145,6 +153,30 @@ hn::Vec<DD> StoredDepth(const TriangleLanes& l, const DepthLanes& f, hn::Vec<DD>
   d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
   if (f.depth_bits != 0) d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
   return hn::PromoteTo(dd, hn::DemoteTo(DF(), d));
+}
+
+// The fast contract's stored depth from the lanes' unbiased edge values, as
+// FastSampleDepth: int64 → double → float (exact, then one rounding), IEEE
+// float division, separate multiplies and adds in its order, the clamp, and
+// StoreDepth's quantization of the float.
+hn::Vec<DD> StoredFastDepth(const TriangleLanes& l, const DepthLanes& f, const hn::Vec<DI> e[3]) {
+  const DD dd;
+  const DF df;
+  const auto w1 = hn::Div(hn::DemoteTo(df, hn::ConvertTo(dd, e[1])), l.twice_area);
+  const auto w2 = hn::Div(hn::DemoteTo(df, hn::ConvertTo(dd, e[2])), l.twice_area);
+  auto z = hn::Add(l.z0, hn::Add(hn::Mul(w1, l.dz1), hn::Mul(w2, l.dz2)));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
+  auto d = hn::PromoteTo(dd, z);
+  if (f.depth_bits == 0) return d;
+  d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
+  return hn::PromoteTo(dd, hn::DemoteTo(df, d));
+}
+
+// The stored depth of the lanes by the triangle's contract.
+hn::Vec<DD> ContractDepth(const TriangleLanes& l, const DepthLanes& f, hn::Vec<DD> x,
+                          hn::Vec<DD> y, const hn::Vec<DI> e[3]) {
+  return l.fast ? StoredFastDepth(l, f, e) : StoredDepth(l, f, x, y);
 }
 
 // Perspective-correct barycentrics of the covered lanes, as PerspectiveBary.
@@ -220,8 +252,8 @@ std::int64_t RasterizeRow(const RasterTriangle& t, const TriangleLanes& l, std::
       if (!full) m = hn::And(m, hn::Gt(hn::Add(e[j], hn::Set(di, l.bias[j])), hn::Set(di, -1)));
     }
     if (hn::AllFalse(di, m)) continue;
-    const auto stored = StoredDepth(l, f, hn::Add(px, hn::LoadU(dd, tab.row_x.data() + k)),
-                                    hn::Add(py, hn::LoadU(dd, tab.row_y.data() + k)));
+    const auto stored = ContractDepth(l, f, hn::Add(px, hn::LoadU(dd, tab.row_x.data() + k)),
+                                      hn::Add(py, hn::LoadU(dd, tab.row_y.data() + k)), e);
     if (context.depth_test) {
       const auto old = LoadDepth(vis.depth.data() + base + k, std::min(lanes, count - k));
       const auto closer = f.reversed ? hn::Gt(stored, old) : hn::Lt(stored, old);
@@ -273,7 +305,7 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
     edge_dx[j] = hn::Set(dd, static_cast<double>(t.edges[j].dx));
     edge_dy[j] = hn::Set(dd, static_cast<double>(t.edges[j].dy));
   }
-  const TriangleLanes l = MakeTriangleLanes(t);
+  const TriangleLanes l = MakeTriangleLanes(t, context.precision);
   const DepthLanes f = MakeDepthLanes(tab);
   const auto unit = hn::Set(dd, tab.unit);
   const auto px = hn::Set(dd, static_cast<double>(box.x0));
@@ -290,8 +322,8 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
       m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), hn::Set(di, -1)));
     }
     if (hn::AllFalse(di, m)) continue;
-    const auto stored = StoredDepth(l, f, hn::Add(px, hn::Mul(x_fixed, unit)),
-                                    hn::Add(py, hn::Mul(y_fixed, unit)));
+    const auto stored = ContractDepth(l, f, hn::Add(px, hn::Mul(x_fixed, unit)),
+                                      hn::Add(py, hn::Mul(y_fixed, unit)), e);
     LaneOut out;
     out.Spill(stored, l, e, m);
     for (std::size_t j = 0; j < lanes; ++j) {
@@ -324,7 +356,8 @@ bool HiZRejects(const RasterTriangle& t, const TileInput& input, const PixelRect
     hiz.dirty[b] = 0;
   }
   const float nearest =
-      NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds, block, context.format);
+      NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds, block, context.format,
+                        context.precision);
   return !DepthCloser(context.format, nearest, hiz.farthest[b]);
 }
 
@@ -364,7 +397,7 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
   const SampleContext& context = *input.context;
   const TileTables& tab = *input.tables;
   FillEdgeOffsets(t, context, tab.row_samples, r);
-  const TriangleLanes l = MakeTriangleLanes(t);
+  const TriangleLanes l = MakeTriangleLanes(t, context.precision);
   // Blocks are aligned to the tile's origin (tile_px is a multiple of 8).
   for (int by = input.y0 + (box.y0 - input.y0) / kBlockPx * kBlockPx; by <= box.y1;
        by += kBlockPx) {

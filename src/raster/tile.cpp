@@ -65,7 +65,7 @@ std::int64_t RasterizeTriangleRect(const RasterTriangle& t, std::uint32_t mesh_i
           ++(t.front ? targets.coverage->front : targets.coverage->back)[index];
         }
         if (vis == nullptr) continue;
-        const float depth = SampleDepth(t, sx, sy, bits, context.format);
+        const float depth = ContractDepth(t, sx, sy, e1, e2, context);
         if (context.depth_test && !DepthCloser(context.format, depth, vis->depth[index])) {
           continue;
         }

@@ -389,7 +389,8 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   ValidateTiledOptions(scene, options);
   f.sample_context = SampleContext{f.context.width,     f.context.subpixel_bits,
                                    options.depth,       &f.context.sample_x,
-                                   &f.context.sample_y, options.depth_test};
+                                   &f.context.sample_y, options.depth_test,
+                                   options.precision};
   f.grid = MakeTileGrid(scene.width, scene.height, options.tile_px);
   f.kernel = ChooseTileKernel(options.isa, SceneWhere(scene));
   f.context.target = f.kernel.target;
@@ -408,6 +409,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   stats.counts["threads"] = threads;
   stats.info["engine"] = "tiled";
   stats.info["isa"] = f.kernel.name;
+  stats.info["precision"] = std::string(ToString(options.precision));
 }
 
 }  // namespace tessera::raster

@@ -99,6 +99,7 @@ struct Scene {
   std::string shading;              ///< "shading" of the file; empty when not given
   // Rendering defaults of the file; command-line flags override them.
   std::optional<Method> method;        ///< "method"
+  std::optional<Precision> precision;  ///< "precision": fast or exact
   std::optional<int> samples;          ///< "samples": 1, 2, 4, 8, 16, 32 or 64
   std::optional<int> abuffer_budget;   ///< "abuffer_budget": 1..1024 fragments per pixel
 };

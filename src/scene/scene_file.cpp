@@ -23,7 +23,8 @@ using Json = nlohmann::json;
 using Keys = std::vector<std::string>;
 
 const Keys kTopKeys = {"camera", "image",   "meshes",  "lights",
-                       "ambient", "shading", "method", "samples", "abuffer_budget"};
+                       "ambient", "shading", "method", "precision",
+                       "samples", "abuffer_budget"};
 const Keys kCameraKeys = {"eye", "target", "up", "fov_y_deg", "near", "far"};
 const Keys kImageKeys = {"width", "height"};
 const Keys kMeshKeys = {"file", "generate", "matrix", "material"};
@@ -204,11 +205,14 @@ class SceneParser {
     if (root.contains("shading")) scene.shading = Choice(root["shading"], "shading", kShadingNames);
   }
 
-  // "method", "samples", "abuffer_budget": rendering defaults that the
+  // "method", "precision", "samples", "abuffer_budget": rendering defaults that the
   // command line overrides (docs/scene-format.md).
   void ParseRendering(const Json& root, Scene& scene) const {
     if (root.contains("method")) {
       scene.method = ParseMethod(Choice(root["method"], "method", kMethodNames));
+    }
+    if (root.contains("precision")) {
+      scene.precision = ParsePrecision(Choice(root["precision"], "precision", {"fast", "exact"}));
     }
     if (root.contains("samples")) {
       const std::int64_t n = Integer(root["samples"], "samples");

@@ -72,7 +72,8 @@ TEST_F(ABufferCli, SameCommandTwiceWritesIdenticalBytesAndBadCountsFail) {
                 .exit_code,
             0);
   EXPECT_EQ(ReadAll(dir_ / "a.png"), ReadAll(dir_ / "b.png"));
-  for (const char* bad : {"--samples 3", "--samples 128", "--abuffer-budget 0"}) {
+  for (const char* bad :
+       {"--samples 3", "--samples 128", "--abuffer-budget 0", "--precision double"}) {
     const auto r =
         tessera::testing::RunProgram(Render(std::string("--method abuffer ") + bad, "c.png"));
     EXPECT_NE(r.exit_code, 0) << bad;
@@ -83,8 +84,9 @@ TEST_F(ABufferCli, SameCommandTwiceWritesIdenticalBytesAndBadCountsFail) {
 TEST_F(ABufferCli, SceneFileMethodAndSamplesApplyUnlessFlagsOverride) {
   const fs::path keyed = dir_ / "keyed.json";
   const std::string text = ReadAll(scene_);
-  std::ofstream(keyed) << "{" << R"("method": "abuffer", "samples": 16, "abuffer_budget": 24, )"
-                       << text.substr(1);
+  std::ofstream(keyed) << "{"
+                       << R"("method": "abuffer", "precision": "fast", "samples": 16, )"
+                       << R"("abuffer_budget": 24, )" << text.substr(1);
   const auto run = [&](const std::string& flags) {
     const fs::path stats = dir_ / "k.json";
     std::string command = "render ";
@@ -102,7 +104,15 @@ TEST_F(ABufferCli, SceneFileMethodAndSamplesApplyUnlessFlagsOverride) {
   EXPECT_EQ(from_file["options"]["method"], "abuffer");
   EXPECT_EQ(from_file["options"]["samples"], 16);
   EXPECT_EQ(from_file["options"]["abuffer_budget"], 24);
-  const nlohmann::json flags = run("--method zbuffer --samples 4 --abuffer-budget 9");
+  // The A-buffer evaluates the exact contract whatever the options say.
+  EXPECT_EQ(from_file["options"]["precision"], "fast");
+  EXPECT_EQ(from_file["precision"], "exact");
+  const nlohmann::json zbuffer = run("--method zbuffer");
+  EXPECT_EQ(zbuffer["precision"], "fast");
+  const nlohmann::json flags =
+      run("--method zbuffer --precision exact --samples 4 --abuffer-budget 9");
+  EXPECT_EQ(flags["precision"], "exact");
+  EXPECT_EQ(flags["options"]["precision"], "exact");
   EXPECT_EQ(flags["options"]["method"], "zbuffer");
   EXPECT_EQ(flags["options"]["samples"], 4);
   EXPECT_EQ(flags["options"]["abuffer_budget"], 9);

@@ -141,10 +141,12 @@ TEST(Compare, SurfacesApartInDepthAreUnexplained) {
 }
 
 // Two camera-facing triangles whose exact window depths at every sample are
-// d and d + delta.
-SampleClass TieClass(DepthFormat format, double d, double delta) {
+// d and d + delta, classified for a z-buffer of the given contract.
+SampleClass TieClass(DepthFormat format, double d, double delta,
+                     Precision precision = Precision::kExact) {
   RenderOptions options;
   options.depth = format;
+  options.precision = precision;
   scene::Scene scene = CompareScene();
   const double wa = test::ViewDepthOf(format, scene.camera, d);
   const double wb = test::ViewDepthOf(format, scene.camera, d + delta);
@@ -160,6 +162,18 @@ TEST(Compare, IntegerTiesAreOneQuantum) {
     EXPECT_EQ(TieClass(format, 0.9, -0.9 * q), SampleClass::kDepthTie) << ToString(format);
     EXPECT_EQ(TieClass(format, 0.9, 1.5 * q), SampleClass::kUnexplained) << ToString(format);
   }
+}
+
+TEST(Compare, FastContractTiesAddBothSurfacesBounds) {
+  // Camera-facing triangles: the plane is constant, so each fast bound is
+  // 2^-24 · 2|d| · (1 + 2^-6) (classify.cpp), at d and d + delta.
+  const DepthFormat format = DepthFormat::kU24;
+  const double d = 0.9, q = DepthResolution(format, d);
+  const double bounds = std::ldexp(2.0 * (2.0 * d + 1.5 * q) * (1.0 + 1.0 / 64.0), -24);
+  EXPECT_EQ(TieClass(format, d, 1.5 * q, Precision::kExact), SampleClass::kUnexplained);
+  EXPECT_EQ(TieClass(format, d, 0.99 * (q + bounds), Precision::kFast), SampleClass::kDepthTie);
+  EXPECT_EQ(TieClass(format, d, 1.01 * (q + bounds), Precision::kFast),
+            SampleClass::kUnexplained);
 }
 
 TEST(Compare, SurfaceAtTheFarPlaneTiesWithTheClearValue) {

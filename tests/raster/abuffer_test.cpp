@@ -50,6 +50,9 @@ RenderOptions ABufferOptions(int samples) {
   o.method = Method::kABuffer;
   o.samples = samples;
   o.abuffer_budget = 64;
+  // The A-buffer evaluates the exact contract; the z-buffer it is held
+  // against must too.
+  o.precision = Precision::kExact;
   return o;
 }
 

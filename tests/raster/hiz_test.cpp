@@ -83,13 +83,17 @@ TEST(RasterHiZ, OcclusionCullingNeverChangesTheFrame) {
        {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24, DepthFormat::kU16}) {
     for (bool back_to_front : {false, true}) {
       const scene::Scene s = OccludedScene(seed++, 12, 1500, back_to_front);
-      RenderOptions options;
-      options.depth = depth;
-      options.threads = 2;
-      options.tile_px = 32;
-      SCOPED_TRACE(std::string(ToString(depth)) + (back_to_front ? " back to front" : ""));
-      const std::int64_t r = ExpectOcclusionChangesNothing(s, options, SamplePattern::Center());
-      if (!back_to_front) rejected += r;
+      for (Precision precision : {Precision::kExact, Precision::kFast}) {
+        RenderOptions options;
+        options.depth = depth;
+        options.precision = precision;
+        options.threads = 2;
+        options.tile_px = 32;
+        SCOPED_TRACE(std::string(ToString(depth)) + " " + std::string(ToString(precision)) +
+                     (back_to_front ? " back to front" : ""));
+        const std::int64_t r = ExpectOcclusionChangesNothing(s, options, SamplePattern::Center());
+        if (!back_to_front) rejected += r;
+      }
     }
   }
   EXPECT_GT(rejected, 0);
@@ -108,6 +112,9 @@ TEST(RasterHiZ, SameFrameForPatternsThreadsAndTileSizes) {
         options.cull = kCullFrustum | kCullBackface | kCullSmall;
         SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile) +
                      " samples " + std::to_string(pattern.count()));
+        rejected += ExpectOcclusionChangesNothing(s, options, pattern);
+        options.precision = Precision::kFast;
+        SCOPED_TRACE("fast");
         rejected += ExpectOcclusionChangesNothing(s, options, pattern);
       }
     }

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "compare/detail/classify.h"
+#include "compare/detail/screen_triangle.h"
 #include "raster/detail/fixed.h"
 #include "raster/raster.h"
 #include "raster/test_oracle.h"
@@ -65,9 +67,12 @@ struct Agreement {
 };
 
 // Compares every sample of `vis` with the ray caster. Where both see the same
-// triangle, depth and barycentrics must match the hit too.
+// triangle, depth and barycentrics must match the hit too; the fast
+// contract's depth may also move by its bound, taken from compare's exact
+// geometry.
 Agreement Compare(const scene::Scene& s, const RenderOptions& options,
                   const VisibilityBuffer& vis) {
+  compare::detail::TriangleCache geometry(s, options.depth);
   const CameraRays cam(s);
   const auto tris = testing::ViewTriangles(s, cam);
   const double band = testing::EdgeBand(options.subpixel_bits);
@@ -85,7 +90,13 @@ Agreement Compare(const scene::Scene& s, const RenderOptions& options,
           if (!got_hit) continue;
           ++a.covered;
           const double d = WindowDepth(options.depth, cam.near, cam.far, want.hit->w);
-          EXPECT_NEAR(vis.depth[i], d, 2.0 * DepthResolution(options.depth, d) + 1e-12)
+          const double fast_bound =
+              options.precision == Precision::kFast
+                  ? compare::detail::FastDepthBound(geometry.Get(vis.mesh_id[i], vis.prim_id[i]),
+                                                    d, options.subpixel_bits)
+                  : 0.0;
+          EXPECT_NEAR(vis.depth[i], d,
+                      2.0 * DepthResolution(options.depth, d) + 1e-12 + fast_bound)
               << "sample " << x << "," << y << "," << k;
           // A clipped triangle's bound depends on its fan pieces, which can be
           // slivers that amplify the snap error; it still scales with the
@@ -137,18 +148,21 @@ TEST_P(RasterBits, NearCrossingTriangleMatchesRayCasting) {
                        cam.FromView({0.5, 3.0, -2.0}));
   testing::AddInstance(s, m, glm::dmat4(1.0));
   for (DepthFormat format : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU16}) {
-    RenderOptions options;
-    options.subpixel_bits = GetParam();
-    options.depth = format;
-    VisibilityBuffer vis;
-    Stats stats;
-    RasterizeReference(s, options, testing::FourSamples(), vis, stats);
-    EXPECT_EQ(stats.counts["triangles.clipped"], 1);
-    EXPECT_EQ(stats.counts["triangles.rasterized"], 1);
-    const Agreement a = Compare(s, options, vis);
-    EXPECT_EQ(a.unexplained, 0);
-    EXPECT_GT(a.covered, 4000);
-    EXPECT_LT(a.edge, a.agree / 20);
+    for (Precision precision : {Precision::kExact, Precision::kFast}) {
+      RenderOptions options;
+      options.subpixel_bits = GetParam();
+      options.depth = format;
+      options.precision = precision;
+      VisibilityBuffer vis;
+      Stats stats;
+      RasterizeReference(s, options, testing::FourSamples(), vis, stats);
+      EXPECT_EQ(stats.counts["triangles.clipped"], 1);
+      EXPECT_EQ(stats.counts["triangles.rasterized"], 1);
+      const Agreement a = Compare(s, options, vis);
+      EXPECT_EQ(a.unexplained, 0);
+      EXPECT_GT(a.covered, 4000);
+      EXPECT_LT(a.edge, a.agree / 20);
+    }
   }
 }
 
@@ -253,17 +267,20 @@ scene::Scene ClippingSoup(std::uint64_t seed) {
 
 TEST_P(RasterBits, ClippedRandomTrianglesMatchRayCasting) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
-    const scene::Scene s = ClippingSoup(seed);
-    RenderOptions options;
-    options.subpixel_bits = GetParam();
-    options.cull = kCullNone;
-    VisibilityBuffer vis;
-    Stats stats;
-    RasterizeReference(s, options, testing::FourSamples(), vis, stats);
-    EXPECT_GT(stats.counts["triangles.clipped"], 10);
-    const Agreement a = Compare(s, options, vis);
-    EXPECT_EQ(a.unexplained, 0) << "seed " << seed;
-    EXPECT_GT(a.covered, 80 * 60 * 4 / 2) << "seed " << seed;
+    for (Precision precision : {Precision::kExact, Precision::kFast}) {
+      const scene::Scene s = ClippingSoup(seed);
+      RenderOptions options;
+      options.subpixel_bits = GetParam();
+      options.cull = kCullNone;
+      options.precision = precision;
+      VisibilityBuffer vis;
+      Stats stats;
+      RasterizeReference(s, options, testing::FourSamples(), vis, stats);
+      EXPECT_GT(stats.counts["triangles.clipped"], 10);
+      const Agreement a = Compare(s, options, vis);
+      EXPECT_EQ(a.unexplained, 0) << "seed " << seed;
+      EXPECT_GT(a.covered, 80 * 60 * 4 / 2) << "seed " << seed;
+    }
   }
 }
 

@@ -1,5 +1,5 @@
 // The tile kernel's paths against the scalar reference (their oracle), for
-// every SIMD target this CPU runs: the small-triangle path (boxes of at most
+// every SIMD target this CPU runs and both precision contracts: the small-triangle path (boxes of at most
 // 16 samples in lanes) on pixel-sized triangles for every sample count,
 // sub-pixel precision and depth format, and on slivers that enter the
 // viewport at a corner (small boxes, edge coefficients near the fixed-point
@@ -53,7 +53,12 @@ TEST(RasterTileKernel, SmallTrianglePathMatchesTheReferenceOnEveryIsa) {
           options.tile_px = 32;
           SCOPED_TRACE(isa + " samples " + std::to_string(samples) + " bits " +
                        std::to_string(bits) + " " + std::string(ToString(depth)));
-          const Stats stats = ExpectTiledMatches(s, options, *SamplePattern::Standard(samples));
+          Stats stats;
+          for (Precision precision : {Precision::kExact, Precision::kFast}) {
+            options.precision = precision;
+            SCOPED_TRACE(std::string(ToString(precision)));
+            stats = ExpectTiledMatches(s, options, *SamplePattern::Standard(samples));
+          }
           // The small path ran (16 samples: only single-pixel boxes).
           EXPECT_GT(stats.counts.at("blocks.direct"), 0);
         }
@@ -88,7 +93,12 @@ TEST(RasterTileKernel, CornerSliversWithLargeEdgesMatchTheReference) {
       options.threads = 2;
       options.tile_px = 16;
       SCOPED_TRACE(isa + " bits " + std::to_string(bits));
-      const Stats stats = ExpectTiledMatches(s, options, testing::FourSamples());
+      Stats stats;
+      for (Precision precision : {Precision::kExact, Precision::kFast}) {
+        options.precision = precision;
+        SCOPED_TRACE(std::string(ToString(precision)));
+        stats = ExpectTiledMatches(s, options, testing::FourSamples());
+      }
       EXPECT_GT(stats.counts.at("blocks.direct"), 0);
       EXPECT_GT(stats.counts.at("samples.written"), 0);
     }
@@ -117,7 +127,12 @@ TEST(RasterTileKernel, ThinTrianglesSkipRowsExactly) {
       options.cull = kCullNone;
       options.threads = 2;
       SCOPED_TRACE(isa + " samples " + std::to_string(pattern.count()));
-      const Stats stats = ExpectTiledMatches(s, options, pattern);
+      Stats stats;
+      for (Precision precision : {Precision::kExact, Precision::kFast}) {
+        options.precision = precision;
+        SCOPED_TRACE(std::string(ToString(precision)));
+        stats = ExpectTiledMatches(s, options, pattern);
+      }
       EXPECT_GT(stats.counts.at("blocks.partial"), 0);
     }
   }

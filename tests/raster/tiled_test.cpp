@@ -54,6 +54,9 @@ TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
       options.threads = threads;
       options.tile_px = tile;
       SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile));
+      options.precision = Precision::kFast;
+      ExpectTiledMatches(s, options, SamplePattern::Center());
+      options.precision = Precision::kExact;
       const Stats stats = ExpectTiledMatches(s, options, SamplePattern::Center());
       EXPECT_EQ(stats.counts.at("threads"), threads);
       EXPECT_GT(stats.counts.at("blocks.partial"), 0);
@@ -71,13 +74,17 @@ TEST(RasterTiled, MatchesReferenceForEveryDepthFormatAndPrecision) {
   for (DepthFormat depth :
        {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24, DepthFormat::kU16}) {
     for (int bits : {4, 8, 12, 16}) {
-      RenderOptions options;
-      options.depth = depth;
-      options.subpixel_bits = bits;
-      options.tile_px = 32;
-      options.threads = 2;
-      SCOPED_TRACE(std::string(ToString(depth)) + " bits " + std::to_string(bits));
-      ExpectTiledMatches(s, options, testing::FourSamples());
+      for (Precision precision : {Precision::kExact, Precision::kFast}) {
+        RenderOptions options;
+        options.depth = depth;
+        options.precision = precision;
+        options.subpixel_bits = bits;
+        options.tile_px = 32;
+        options.threads = 2;
+        SCOPED_TRACE(std::string(ToString(depth)) + " " + std::string(ToString(precision)) +
+                     " bits " + std::to_string(bits));
+        ExpectTiledMatches(s, options, testing::FourSamples());
+      }
     }
   }
 }
@@ -144,8 +151,12 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
       }
       SCOPED_TRACE(std::string(isa) + " " + std::string(ToString(depth)));
       for (const SamplePattern& pattern : {SamplePattern::Center(), testing::FourSamples()}) {
-        const Stats stats = ExpectTiledMatches(s, options, pattern);
-        EXPECT_EQ(stats.info.at("isa"), probe_stats.info.at("isa"));
+        for (Precision precision : {Precision::kExact, Precision::kFast}) {
+          options.precision = precision;
+          const Stats stats = ExpectTiledMatches(s, options, pattern);
+          EXPECT_EQ(stats.info.at("isa"), probe_stats.info.at("isa"));
+          EXPECT_EQ(stats.info.at("precision"), ToString(precision));
+        }
       }
       ++ran;
     }

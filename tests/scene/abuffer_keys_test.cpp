@@ -1,4 +1,5 @@
-// Scene-file rendering keys "method", "samples" and "abuffer_budget": read
+// Scene-file rendering keys "method", "precision", "samples" and
+// "abuffer_budget": read
 // when given, absent otherwise, and every bad value an Error naming the file
 // and the key.
 #include "scene_test_util.h"
@@ -19,6 +20,7 @@ TEST(SceneFile, RenderingKeysAreAbsentUnlessGiven) {
   TempDir dir;
   const Scene s = LoadRenderingText(dir, "");
   EXPECT_FALSE(s.method.has_value());
+  EXPECT_FALSE(s.precision.has_value());
   EXPECT_FALSE(s.samples.has_value());
   EXPECT_FALSE(s.abuffer_budget.has_value());
 }
@@ -34,6 +36,8 @@ TEST(SceneFile, RenderingKeysAreRead) {
     EXPECT_EQ(s.abuffer_budget.value_or(0), 24);
   }
   EXPECT_EQ(LoadRenderingText(dir, R"("method": "hidden-line",)").method, Method::kHiddenLine);
+  EXPECT_EQ(LoadRenderingText(dir, R"("precision": "fast",)").precision, Precision::kFast);
+  EXPECT_EQ(LoadRenderingText(dir, R"("precision": "exact",)").precision, Precision::kExact);
 }
 
 TEST(SceneFile, BadRenderingValuesNameTheFileAndKey) {
@@ -42,6 +46,8 @@ TEST(SceneFile, BadRenderingValuesNameTheFileAndKey) {
                "method must be one of zbuffer, abuffer, painter, bsp, warnock, hidden-line "
                "(got 'raytrace')");
   EXPECT_ERROR(LoadRenderingText(dir, R"("method": 1,)"), "scene.json", "method must be one of");
+  EXPECT_ERROR(LoadRenderingText(dir, R"("precision": "double",)"), "scene.json",
+               "precision must be one of fast, exact (got 'double')");
   for (const char* bad : {"3", "0", "-4", "128", "1e12"}) {
     EXPECT_ERROR(LoadRenderingText(dir, std::string(R"("samples": )") + bad + ","), "scene.json",
                  "use 1, 2, 4, 8, 16, 32 or 64");

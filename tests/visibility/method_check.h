@@ -29,6 +29,9 @@ inline MethodCheck CheckAgainstZBuffer(const scene::Scene& scene, const RenderOp
   RenderOptions z = options;
   z.method = Method::kZBuffer;
   z.engine = Engine::kReference;
+  // The object-space methods evaluate depth in double as the exact contract
+  // does, so that is the z-buffer they must equal.
+  z.precision = Precision::kExact;
   MethodCheck check;
   check.zbuffer = api::Renderer(z).Render(scene);
   check.method = api::Renderer(options).Render(scene);

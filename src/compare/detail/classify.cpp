@@ -18,9 +18,31 @@ double DepthTieTolerance(DepthFormat format, double d) {
   return kFloatTieSpacings * DepthResolution(format, d);
 }
 
+double FastDepthBound(const ScreenTriangle& triangle, double d, int subpixel_bits) {
+  double diameter = 0.0;
+  for (std::size_t i = 0; i < triangle.polygon.size(); ++i) {
+    for (std::size_t j = i + 1; j < triangle.polygon.size(); ++j) {
+      diameter = std::fmax(diameter, glm::length(triangle.polygon[i] - triangle.polygon[j]));
+    }
+  }
+  const double snap = std::ldexp(1.0, -(subpixel_bits + 1)) * std::sqrt(2.0);
+  const double largest = std::fabs(d) + triangle.depth_gradient * (diameter + snap);
+  const double spread = triangle.depth_gradient * (diameter + 2.0 * snap);
+  // Setup's u (2M + 7Δ)(1 + 2^-10) + 2^-48 · scale, u = 2^-24, with M and Δ
+  // bounded as above; 2^-6 of slack holds this function's own rounding and
+  // the double evaluations' 2^-48 · scale (scale <= M + Δ).
+  return std::ldexp((2.0 * largest + 7.0 * spread) * (1.0 + std::ldexp(1.0, -6)), -24);
+}
+
 SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options, glm::dvec2 s,
                              Hit raster, Hit truth) {
   const double band = EdgeBand(options.subpixel_bits);
+  // The z-buffer's fast contract moves each depth it stores by up to its
+  // bound: a tie is within the format's tolerance plus both bounds.
+  const bool fast = options.method == Method::kZBuffer && options.precision == Precision::kFast;
+  const auto fast_bound = [&](const ScreenTriangle* t, double d) {
+    return fast && t != nullptr ? FastDepthBound(*t, d, options.subpixel_bits) : 0.0;
+  };
   const ScreenTriangle* a = raster.valid() ? &cache.Get(raster.mesh, raster.prim) : nullptr;
   const ScreenTriangle* b = truth.valid() ? &cache.Get(truth.mesh, truth.prim) : nullptr;
   // Edge: within snapping reach of an edge of either triangle (this also
@@ -37,7 +59,8 @@ SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options,
     const double d = cache.WindowDepthAt(*seen, s);
     const double d_far = ClearDepth(options.depth);
     if (!std::isfinite(d)) return SampleClass::kUnexplained;
-    return std::fabs(d - d_far) <= DepthTieTolerance(options.depth, std::fmax(d, d_far))
+    return std::fabs(d - d_far) <=
+                   DepthTieTolerance(options.depth, std::fmax(d, d_far)) + fast_bound(seen, d)
                ? SampleClass::kDepthTie
                : SampleClass::kUnexplained;
   }
@@ -50,7 +73,8 @@ SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options,
   const double da = cache.WindowDepthAt(*a, s);
   const double db = cache.WindowDepthAt(*b, s);
   if (!std::isfinite(da) || !std::isfinite(db)) return SampleClass::kUnexplained;
-  const double tolerance = DepthTieTolerance(options.depth, std::fmax(da, db));
+  const double tolerance = DepthTieTolerance(options.depth, std::fmax(da, db)) +
+                           fast_bound(a, da) + fast_bound(b, db);
   return std::fabs(da - db) <= tolerance ? SampleClass::kDepthTie : SampleClass::kUnexplained;
 }
 

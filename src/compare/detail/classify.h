@@ -29,6 +29,14 @@ double EdgeBand(int subpixel_bits);
 /// spacings for float formats.
 double DepthTieTolerance(DepthFormat format, double d);
 
+/// The fast contract's depth error bound (docs/verification.md) for a
+/// triangle seen at exact window depth d, from the exact geometry alone:
+/// its snapped vertices lie within h·√2 of its clipped polygon (h the half
+/// grid step), so the plane there is within |∇d|·(D + h√2) of d and two of
+/// them within |∇d|·(D + 2h√2) of each other, D the polygon's diameter.
+/// Infinite for a triangle seen edge-on.
+double FastDepthBound(const ScreenTriangle& triangle, double d, int subpixel_bits);
+
 /// One hit of either buffer at the sample being classified.
 struct Hit {
   std::uint32_t mesh = kNoHit;

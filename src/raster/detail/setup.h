@@ -42,6 +42,22 @@ struct DepthPlane {
   double Evaluate(double x, double y) const { return d0 + ((x - x0) * ddx + (y - y0) * ddy); }
 };
 
+/// The fast contract's terms of one triangle (DESIGN's precision contracts,
+/// docs/verification.md "The fast contract's bound"): the depth plane
+/// evaluated in double at the three snapped vertices v0, v1, v2 (positive
+/// winding) and rounded to fp32, z0 and the fp32 differences z1 - z0, z2 -
+/// z0; the doubled snapped area in fp32; and `bound`, the largest |fast -
+/// plane| at any sample the triangle covers, in window-depth units. When a
+/// term is not a finite float (a plane steeper than fp32 can hold at a
+/// vertex), `finite` is false and the triangle's samples take the exact
+/// contract's depth.
+struct FastDepth {
+  float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f;
+  float twice_area = 1.0f;
+  double bound = 0.0;
+  bool finite = false;
+};
+
 /// The plane through three (x, y, d) points, or false when their (x, y) are
 /// collinear (the plane is vertical) or the gradient is not finite.
 bool MakeDepthPlane(const std::array<glm::dvec3, 3>& points, DepthPlane& plane);
@@ -56,9 +72,14 @@ struct RasterTriangle {
   DepthPlane depth;
   std::array<double, 3> inv_w{};  ///< 1 / clip w per vertex
   std::array<glm::dvec3, 3> bary; ///< barycentrics in the original triangle
+  FastDepth fast;
   std::uint32_t prim = 0;         ///< triangle index in the mesh
   bool front = true;
 };
+
+/// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
+/// and t.depth. Every setup path calls it last, so records stay equal.
+void SetFastDepth(RasterTriangle& t, int subpixel_bits);
 
 /// Per-frame constants of setup.
 struct SetupContext {

@@ -3,6 +3,7 @@
 // pattern samples), with the depth test and the visibility-buffer writes.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct SampleContext {
   const std::vector<std::int64_t>* sample_x = nullptr;  ///< pattern offsets, fixed point
   const std::vector<std::int64_t>* sample_y = nullptr;
   bool depth_test = true;  ///< false: every covered sample is written (later wins)
+  Precision precision = Precision::kExact;
 };
 
 /// The window depth stored for a covered sample at fixed-point (sx, sy):
@@ -34,6 +36,29 @@ struct SampleContext {
 /// (clipping keeps d in [0,1] up to rounding), in the format.
 float SampleDepth(const RasterTriangle& triangle, std::int64_t sx, std::int64_t sy, int bits,
                   DepthFormat format);
+
+/// The fast contract's stored depth at a covered sample whose unbiased edge
+/// values opposite v1 and v2 are e1, e2 (DESIGN's precision contracts):
+/// w_k = f32(f64(e_k)) / f32(2A), z = z0 + (w1·(z1 - z0) + w2·(z2 - z0)) in
+/// fp32 with separate multiplies and adds, clamped to [0, 1], stored as
+/// StoreDepth stores double(z). Triangles whose terms are not finite take
+/// SampleDepth (the caller's choice: `fast.finite`).
+inline float FastSampleDepth(const FastDepth& f, std::int64_t e1, std::int64_t e2,
+                             DepthFormat format) {
+  const float w1 = static_cast<float>(static_cast<double>(e1)) / f.twice_area;
+  const float w2 = static_cast<float>(static_cast<double>(e2)) / f.twice_area;
+  const float z = std::clamp(f.z0 + (w1 * f.dz1 + w2 * f.dz2), 0.0f, 1.0f);
+  return StoreDepth(format, static_cast<double>(z));
+}
+
+/// The stored depth of a covered sample by `context`'s contract.
+inline float ContractDepth(const RasterTriangle& t, std::int64_t sx, std::int64_t sy,
+                           std::int64_t e1, std::int64_t e2, const SampleContext& context) {
+  if (context.precision == Precision::kFast && t.fast.finite) {
+    return FastSampleDepth(t.fast, e1, e2, context.format);
+  }
+  return SampleDepth(t, sx, sy, context.subpixel_bits, context.format);
+}
 
 /// Perspective-correct barycentrics (of the original triangle) at a covered
 /// sample with unbiased edge values e0, e1, e2, in a fixed operation order

@@ -137,8 +137,10 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 /// The plane is affine, so its extremes over the block's sample box lie at
 /// the box corners; a margin covers the rounding of the per-sample
 /// evaluation (see block.cpp), and clamping and storing are monotonic.
+/// Under the fast contract the margin also holds t.fast.bound, the fast
+/// depth's largest distance from the plane at a covered sample.
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
-                        const PixelRect& block, DepthFormat format);
+                        const PixelRect& block, DepthFormat format, Precision precision);
 
 /// The farthest stored depth over the samples of pixels `block`.
 float FarthestStoredDepth(const VisibilityBuffer& vis, const PixelRect& block,
