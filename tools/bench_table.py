@@ -221,6 +221,34 @@ def scaling_section(data):
     return out
 
 
+def precision_section(data):
+    runs = data.family("precision_bench", "Precision")
+    if not runs:
+        return []
+    by = {(b["pos"][0], b["pos"][1]): b for b in runs if len(b["pos"]) >= 2}
+    rows = []
+    for w in dict.fromkeys(b["pos"][0] for b in runs):
+        fast, exact = by.get((w, "fast")), by.get((w, "exact"))
+        for name, b in (("fast", fast), ("exact", exact)):
+            if not b:
+                continue
+            rows.append([w, name, fmt(bd.ms(b)),
+                         fmt(bd.ratio(bd.ms(exact), bd.ms(b)) if exact else None, 2),
+                         fmt(b.get("error_ulp_max"), 2), fmt(b.get("error_ulp_p99"), 2),
+                         fmt(b.get("bound_ulp_max"), 2), fmt(b.get("bound_ulp_p99"), 2),
+                         fmt(b.get("error_over_bound_max"), 2)])
+    return (["## Precision contracts: fast against exact (precision_bench)", "",
+             "Warm frame, 1920×1080, depth only, f32-reversed, all threads (backface cull "
+             "except soup_1m). Depth error on every covered sample against the exact plane "
+             "in double, in float spacings (ULP) at that depth; the bound is the fast "
+             "contract's derived bound at the same samples (½ ULP for exact); "
+             "error/bound above 1 would be a wrong derivation "
+             "([docs/verification.md](../docs/verification.md)).", ""] +
+            table(["workload", "contract", "ms", "speed vs exact", "error max ULP",
+                   "error p99 ULP", "bound max ULP", "bound p99 ULP", "error/bound max"],
+                  rows))
+
+
 def memory_section(data):
     runs = data.family("memory_bench", "Memory")
     if not runs:
@@ -307,7 +335,8 @@ def page(data, out_dir):
     if pages:
         lines += ["More tables: " + ", ".join(pages) + ".", ""]
     lines += targets_section(data) + peers_section(data) + fillrate_section(data)
-    lines += scaling_section(data) + memory_section(data) + matrix_section(data)
+    lines += scaling_section(data) + precision_section(data) + memory_section(data)
+    lines += matrix_section(data)
     lines += plain_section(data, "clip_bench", ("trivial_accept", "trivial_reject"))
     return lines
 
