@@ -46,6 +46,7 @@ struct CommonArgs {
 struct RenderArgs {
   CommonArgs common;
   std::string output;
+  int repeat = 1;  ///< render: frames rendered by one renderer (the first fresh)
 };
 
 struct VerifyArgs {

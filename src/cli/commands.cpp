@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <vector>
 
 #include <unistd.h>
 
@@ -143,12 +144,22 @@ std::int64_t CountTriangles(const scene::Scene& s) {
 
 /// Stats file: the frame's stats plus options, loading kept separate.
 void WriteStats(const std::string& path, const api::Frame& frame, const Stats& load_stats,
-                const RenderOptions& options) {
+                const RenderOptions& options, const std::vector<double>& frames_ms = {}) {
   if (path.empty()) return;
   nlohmann::json j = io::StatsToJson(frame.stats);
   j["options"] = api::OptionsJson(options);
   j["load"] = io::StatsToJson(load_stats);
+  if (!frames_ms.empty()) j["frames_ms"] = frames_ms;
   io::WriteJson(path, j);
+}
+
+/// The median of the frames after the first (the warm ones); the first
+/// frame's time when there is no other.
+double WarmMedianMs(std::vector<double> frames_ms) {
+  if (frames_ms.size() > 1) frames_ms.erase(frames_ms.begin());
+  std::sort(frames_ms.begin(), frames_ms.end());
+  const std::size_t n = frames_ms.size();
+  return n % 2 == 1 ? frames_ms[n / 2] : 0.5 * (frames_ms[n / 2 - 1] + frames_ms[n / 2]);
 }
 
 std::string Describe(const scene::Scene& s, const RenderOptions& o) {
@@ -223,6 +234,7 @@ namespace {
 /// render and truth differ only in which visibility they compute.
 int RunImageCommand(const RenderArgs& args, bool ray_cast) {
   const Progress progress(args.common.quiet);
+  if (args.repeat < 1) Fail("--repeat", "must be 1 or more frames");
   ParseOptions(args.common);  // bad flags fail before the scene loads
   ParseShadingArg(args.common.shading);
   Stats load_stats;
@@ -243,15 +255,29 @@ int RunImageCommand(const RenderArgs& args, bool ray_cast) {
     progress.Say(std::string(line) + "; wrote " + args.output);
     return kExitOk;
   }
-  const api::Frame frame = ray_cast
-                               ? api::Truth(s, options, (options.cull & kCullBackface) != 0)
-                               : api::Renderer(options).Render(s);
+  api::Frame frame;
+  std::vector<double> frames_ms;
+  if (ray_cast) {
+    frame = api::Truth(s, options, (options.cull & kCullBackface) != 0);
+  } else {
+    // One renderer and one frame for every repetition: the first pays for
+    // allocating and faulting in the frame's memory, the others reuse it.
+    const api::Renderer renderer(options);
+    for (int i = 0; i < args.repeat; ++i) {
+      renderer.Render(s, frame);
+      frames_ms.push_back(Ms(frame.stats, "frame"));
+    }
+  }
   api::WriteImage(args.output, frame, s, {shading, {}, options.threads});
-  WriteStats(args.common.stats_path, frame, load_stats, options);
-  char line[160];
+  WriteStats(args.common.stats_path, frame, load_stats, options,
+             args.repeat > 1 ? frames_ms : std::vector<double>{});
+  char line[200];
   if (ray_cast) {
     std::snprintf(line, sizeof line, "BVH build %.1f ms, trace %.1f ms",
                   Ms(frame.stats, "truth.build"), Ms(frame.stats, "truth.trace"));
+  } else if (args.repeat > 1) {
+    std::snprintf(line, sizeof line, "%d frames: first %.1f ms, warm median %.1f ms",
+                  args.repeat, frames_ms.front(), WarmMedianMs(frames_ms));
   } else {
     std::snprintf(line, sizeof line, "frame %.1f ms", Ms(frame.stats, "frame"));
   }

@@ -69,6 +69,11 @@ int main(int argc, char** argv) {
   AddCommonOptions(*render_cmd, render.common);
   render_cmd->add_option("-o,--output", render.output, "Output image (.png or .exr)")
       ->required();
+  render_cmd
+      ->add_option("--repeat", render.repeat,
+                   "Render the frame N times with one renderer (the first fresh, the others "
+                   "warm); stats give every frame's time")
+      ->capture_default_str();
 
   cli::RenderArgs truth;
   CLI::App* truth_cmd = app.add_subcommand("truth", "Ray cast a scene with Embree");

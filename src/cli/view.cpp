@@ -10,11 +10,14 @@
 #include <cinttypes>
 #include <cstdio>
 #include <memory>
+#include <numbers>
 #include <optional>
+#include <vector>
 
 #include "api/api.h"
 #include "cli/cli.h"
 #include "cli/view.h"
+#include "io/io.h"
 
 namespace tessera::cli {
 
@@ -264,6 +267,12 @@ int RunView(const ViewArgs& args) {
   st.options = ParseOptions(args.common);
   ParseShadingArg(args.common.shading);
   if (args.frames < 0) Fail("--frames", "must be 0 (run until closed) or positive");
+  // --stats with --frames N is the viewer benchmark: N frames back to back,
+  // the eye orbiting a full turn, each frame's time written out.
+  const bool benchmark = !args.common.stats_path.empty();
+  if (benchmark && args.frames == 0) {
+    Fail("--stats", "the viewer writes frame times for --frames N frames; give --frames");
+  }
   Stats load_stats;
   scene::Scene s = LoadWithOverrides(args.common, load_stats);
   st.shading = ParseShadingArg(args.common.shading, &s);
@@ -276,6 +285,7 @@ int RunView(const ViewArgs& args) {
   FrameSource source;
   view::Canvas canvas, shot;
   int frames = 0, saved = 0;
+  std::vector<double> frame_ms;
   while (!st.quit) {
     SDL_Event e;
     // Sleep until an event arrives, then drain the queue so a burst of mouse
@@ -292,10 +302,14 @@ int RunView(const ViewArgs& args) {
     }
     st.exposed = false;
     st.dirty = false;
+    const auto start = std::chrono::steady_clock::now();
     const std::string status = DrawFrame(s, st, source, canvas);
     window.SetTitle("tessera view: " + status);
     const bool save = !shots.empty() || st.shot;
     window.Present(canvas, save ? &shot : nullptr);
+    frame_ms.push_back(std::chrono::duration<double, std::milli>(
+                           std::chrono::steady_clock::now() - start)
+                           .count());
     if (save) {
       char name[32];
       std::snprintf(name, sizeof name, "frame-%06d.png", saved++);
@@ -308,6 +322,20 @@ int RunView(const ViewArgs& args) {
                    source.rebuilt() ? "  (new renderer)" : "");
     }
     if (++frames == args.frames) break;
+    if (benchmark) {
+      st.orbit.yaw += 2.0 * std::numbers::pi / args.frames;
+      st.dirty = true;
+    }
+  }
+  if (benchmark) {
+    nlohmann::json j;
+    j["frame_ms"] = frame_ms;
+    j["frames"] = frames;
+    j["width"] = s.width;
+    j["height"] = s.height;
+    j["shading"] = std::string(shade::ToString(st.shading));
+    j["options"] = api::OptionsJson(st.options);
+    io::WriteJson(args.common.stats_path, j);
   }
   return kExitOk;
 }

@@ -59,6 +59,37 @@ TEST_F(Cli, RenderWritesImageAndStats) {
   EXPECT_TRUE(stats["isa"].is_string());
 }
 
+TEST_F(Cli, RenderRepeatTimesEveryFrameOfOneRenderer) {
+  std::string out;
+  const fs::path stats_path = dir_ / "r.json";
+  ASSERT_EQ(RunTessera("render " + scene_.string() + " --repeat 3 --stats " +
+                           stats_path.string() + " -o " + (dir_ / "r.png").string(),
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("3 frames: first "), std::string::npos) << out;
+  const auto stats = nlohmann::json::parse(ReadAll(stats_path));
+  ASSERT_TRUE(stats["frames_ms"].is_array());
+  ASSERT_EQ(stats["frames_ms"].size(), 3u);
+  for (const auto& ms : stats["frames_ms"]) EXPECT_GT(ms.get<double>(), 0.0);
+  // The stats are the last frame's; the image is every frame's.
+  EXPECT_EQ(stats["timings_ms"]["frame"].get<double>(), stats["frames_ms"][2].get<double>());
+  ASSERT_EQ(RunTessera("render " + scene_.string() + " -q -o " + (dir_ / "once.png").string()),
+            0);
+  EXPECT_EQ(ReadAll(dir_ / "r.png"), ReadAll(dir_ / "once.png"));
+  // One frame (the default) writes no frame list.
+  ASSERT_EQ(RunTessera("render " + scene_.string() + " -q --stats " + stats_path.string() +
+                       " -o " + (dir_ / "once.png").string()),
+            0);
+  EXPECT_FALSE(nlohmann::json::parse(ReadAll(stats_path)).contains("frames_ms"));
+  EXPECT_EQ(RunTessera("render " + scene_.string() + " --repeat 0 -o " +
+                           (dir_ / "none.png").string(),
+                       &out),
+            2);
+  EXPECT_NE(out.find("--repeat"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "none.png"));
+}
+
 TEST_F(Cli, RenderIsDeterministicForPngAndExr) {
   for (const char* ext : {".png", ".exr"}) {
     const fs::path a = dir_ / (std::string("a") + ext), b = dir_ / (std::string("b") + ext);

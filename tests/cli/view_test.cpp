@@ -20,6 +20,7 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -322,6 +323,36 @@ TEST(CliView, BadInputFailsBeforeOpeningAWindow) {
   const auto shading = tessera::testing::RunProgram("view " + scenes + "cube.json --shading x");
   EXPECT_EQ(shading.exit_code, 2) << shading.output;
   EXPECT_NE(shading.output.find("--shading"), std::string::npos) << shading.output;
+  const auto stats = tessera::testing::RunProgram("view " + scenes + "cube.json --stats s.json");
+  EXPECT_EQ(stats.exit_code, 2) << stats.output;
+  EXPECT_NE(stats.output.find("--frames"), std::string::npos) << stats.output;
+}
+
+TEST(CliView, FramesWithStatsOrbitAFullTurnAndWriteEveryFrameTime) {
+  ASSERT_TRUE(OnPath("Xvfb")) << "./tools/deps installs xvfb";
+  const fs::path dir = tessera::testing::FreshTestDir("tessera-view-bench-");
+  XServer x;
+  ASSERT_FALSE(x.display().empty());
+  ViewSession view(x.display(), dir, "--frames 3 --stats " + (dir / "v.json").string());
+  ASSERT_TRUE(view.process().Exited(milliseconds(20000))) << view.Log();
+  ASSERT_TRUE(WIFEXITED(view.process().status())) << view.Log();
+  EXPECT_EQ(WEXITSTATUS(view.process().status()), 0) << view.Log();
+  std::ifstream in(dir / "v.json");
+  const nlohmann::json stats = nlohmann::json::parse(in);
+  // Three frame times (render to screen) and the window's size.
+  ASSERT_TRUE(stats["frame_ms"].is_array()) << stats;
+  ASSERT_EQ(stats["frame_ms"].size(), 3u) << stats;
+  for (const auto& ms : stats["frame_ms"]) EXPECT_GT(ms.get<double>(), 0.0);
+  EXPECT_EQ(stats["frames"], 3);
+  EXPECT_EQ(stats["width"], kWidth);
+  EXPECT_EQ(stats["height"], kHeight);
+  // A third of a turn per frame: the cube seen from three sides, each
+  // frame saved as it was shown.
+  ASSERT_EQ(Frames(dir).size(), 3u);
+  std::vector<std::vector<std::uint8_t>> pictures;
+  for (const fs::path& f : Frames(dir)) pictures.push_back(ReadPng(f).Picture());
+  for (int i = 1; i < 3; ++i) EXPECT_NE(pictures[i], pictures[0]) << "frame " << i;
+  fs::remove_all(dir);
 }
 
 /// Xvfb and the viewer on scenes/cube.json (no culling, one thread), the
