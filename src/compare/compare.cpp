@@ -22,7 +22,8 @@ void ValidateBuffer(const VisibilityBuffer& b, const std::string& name) {
   const std::size_t n =
       static_cast<std::size_t>(std::max(b.width, 0)) * std::max(b.height, 0) * b.pattern.count();
   if (b.width <= 0 || b.height <= 0 || b.pattern.count() == 0 || b.depth.size() != n ||
-      b.mesh_id.size() != n || b.prim_id.size() != n || b.b1.size() != n || b.b2.size() != n) {
+      b.mesh_id.size() != n || b.prim_id.size() != n ||
+      (b.has_barycentrics() && (b.b1.size() != n || b.b2.size() != n))) {
     Fail("compare", "the " + name + " buffer (" + SizeText(b) +
                         ") is empty or its arrays do not match its size");
   }

@@ -207,8 +207,9 @@ void ResizeArray(SampleArray<T>& v, std::size_t n) {
 
 }  // namespace
 
-void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat format) {
-  Resize(w, h, p, format);
+void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat format,
+                             bool with_barycentrics) {
+  Resize(w, h, p, format, with_barycentrics);
   std::fill(depth.begin(), depth.end(), ClearDepth(format));
   std::fill(mesh_id.begin(), mesh_id.end(), kNoHit);
   std::fill(prim_id.begin(), prim_id.end(), kNoHit);
@@ -216,7 +217,8 @@ void VisibilityBuffer::Reset(int w, int h, const SamplePattern& p, DepthFormat f
   std::fill(b2.begin(), b2.end(), 0.0f);
 }
 
-void VisibilityBuffer::Resize(int w, int h, const SamplePattern& p, DepthFormat format) {
+void VisibilityBuffer::Resize(int w, int h, const SamplePattern& p, DepthFormat format,
+                              bool with_barycentrics) {
   width = w;
   height = h;
   pattern = p;
@@ -225,8 +227,8 @@ void VisibilityBuffer::Resize(int w, int h, const SamplePattern& p, DepthFormat 
   ResizeArray(depth, n);
   ResizeArray(mesh_id, n);
   ResizeArray(prim_id, n);
-  ResizeArray(b1, n);
-  ResizeArray(b2, n);
+  ResizeArray(b1, with_barycentrics ? n : 0);
+  ResizeArray(b2, with_barycentrics ? n : 0);
 }
 
 // --- options ---------------------------------------------------------------

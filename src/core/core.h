@@ -124,17 +124,27 @@ struct VisibilityBuffer {
   SampleArray<float> depth;
   SampleArray<std::uint32_t> mesh_id;
   SampleArray<std::uint32_t> prim_id;
+  /// Stored barycentrics (perspective-correct b1, b2 of the original
+  /// triangle), or empty: the z-buffer engines store none, and shading
+  /// derives them on demand from the ids and the sample's position
+  /// (scene::RayBarycentrics, the one definition). Producers that have them
+  /// anyway (the ray caster, the object-space methods, the A-buffer's
+  /// opaque pass) store them.
   SampleArray<float> b1;
   SampleArray<float> b2;
 
-  /// Sizes every array for width × height × pattern samples and clears them
-  /// (depth to ClearDepth(format), ids to kNoHit, barycentrics to 0).
-  void Reset(int width, int height, const SamplePattern& pattern, DepthFormat format);
+  /// Sizes every array for width × height × pattern samples (b1, b2 only
+  /// when `with_barycentrics`, else empty) and clears them (depth to
+  /// ClearDepth(format), ids to kNoHit, barycentrics to 0).
+  void Reset(int width, int height, const SamplePattern& pattern, DepthFormat format,
+             bool with_barycentrics = true);
   /// Sizes every array as Reset does but leaves the samples' values
   /// unspecified (neither written nor, where the arrays grow, touched): for
   /// an engine that writes every sample itself. Keeps the arrays' storage
   /// when it is large enough, as Reset does.
-  void Resize(int width, int height, const SamplePattern& pattern, DepthFormat format);
+  void Resize(int width, int height, const SamplePattern& pattern, DepthFormat format,
+              bool with_barycentrics = true);
+  bool has_barycentrics() const { return !b1.empty(); }
   std::size_t num_samples() const { return depth.size(); }
   std::size_t Index(int x, int y, int s) const {
     return (static_cast<std::size_t>(y) * width + x) * pattern.offsets.size() + s;

@@ -80,7 +80,7 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
                         const SamplePattern& pattern, VisibilityBuffer& out, Stats& stats) {
   const SetupContext context = detail::MakeSetupContext(scene, options, pattern);
   detail::AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
-    out.Reset(scene.width, scene.height, pattern, options.depth);
+    out.Reset(scene.width, scene.height, pattern, options.depth, /*with_barycentrics=*/false);
   });
   RasterizeFrame(scene, options, context, detail::SampleTargets{&out, nullptr}, stats);
 }

@@ -3,9 +3,10 @@
 // at most kDirectSamples samples go to the small-triangle path (all the
 // box's samples in lanes at once); larger ones take the block descent of
 // block.cpp, then per block row lane-wide int64 edge values (exact adds of
-// per-triangle lane offsets). Depth and barycentrics are double in the
-// reference's operation order (Mul/Add/Div, never MulAdd), so every lane
-// equals the reference's scalar result bit for bit.
+// per-triangle lane offsets). Depth follows the contract's scalar reference
+// operation by operation (Mul/Add/Div, never MulAdd; double for exact, fp32
+// for fast), so every lane equals the reference's result bit for bit. No
+// barycentrics: shading derives them on demand (scene::RayBarycentrics).
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "raster/simd.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -97,7 +98,7 @@ hn::Vec<DD> LoadDepth(const float* p, std::size_t n) {
 }
 
 struct TriangleLanes {
-  hn::Vec<DD> x0, y0, d0, ddx, ddy, inv_w[3], b1[3], b2[3];
+  hn::Vec<DD> x0, y0, d0, ddx, ddy;
   hn::Vec<DF> z0, dz1, dz2, twice_area;  // the fast contract's terms
   bool fast = false;  // depth by the fast contract (else the exact plane)
   std::int64_t bias[3];
@@ -117,12 +118,7 @@ TriangleLanes MakeTriangleLanes(const RasterTriangle& t, Precision precision) {
   l.d0 = hn::Set(dd, t.depth.d0);
   l.ddx = hn::Set(dd, t.depth.ddx);
   l.ddy = hn::Set(dd, t.depth.ddy);
-  for (int k = 0; k < 3; ++k) {
-    l.inv_w[k] = hn::Set(dd, t.inv_w[k]);
-    l.b1[k] = hn::Set(dd, t.bary[k].y);
-    l.b2[k] = hn::Set(dd, t.bary[k].z);
-    l.bias[k] = t.edges[k].bias;
-  }
+  for (int k = 0; k < 3; ++k) l.bias[k] = t.edges[k].bias;
   return l;
 }
 
@@ -179,35 +175,14 @@ hn::Vec<DD> ContractDepth(const TriangleLanes& l, const DepthLanes& f, hn::Vec<D
   return l.fast ? StoredFastDepth(l, f, e) : StoredDepth(l, f, x, y);
 }
 
-// Perspective-correct barycentrics of the covered lanes, as PerspectiveBary.
-void LaneBary(const TriangleLanes& l, const hn::Vec<DI> e[3], hn::Vec<DD>& b1,
-              hn::Vec<DD>& b2) {
-  const DD dd;
-  hn::Vec<DD> q[3];
-  for (int j = 0; j < 3; ++j) q[j] = hn::Mul(hn::ConvertTo(dd, e[j]), l.inv_w[j]);
-  const auto den = hn::Add(hn::Add(q[0], q[1]), q[2]);
-  b1 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b1[0]), hn::Mul(q[1], l.b1[1])),
-                       hn::Mul(q[2], l.b1[2])), den);
-  b2 = hn::Div(hn::Add(hn::Add(hn::Mul(q[0], l.b2[0]), hn::Mul(q[1], l.b2[1])),
-                       hn::Mul(q[2], l.b2[2])), den);
-}
-
 // The lanes of one vector that survived coverage (and, when `tested`, the
 // depth test), spilled for the scalar writes.
 struct LaneOut {
   HWY_ALIGN double depth[kTableLanes];
-  HWY_ALIGN double b1[kTableLanes];
-  HWY_ALIGN double b2[kTableLanes];
   std::uint8_t bits[8] = {};
 
-  void Spill(hn::Vec<DD> stored, const TriangleLanes& l, const hn::Vec<DI> e[3],
-             hn::Mask<DI> m) {
-    const DD dd;
-    hn::Vec<DD> v1, v2;
-    LaneBary(l, e, v1, v2);
-    hn::Store(stored, dd, depth);
-    hn::Store(v1, dd, b1);
-    hn::Store(v2, dd, b2);
+  void Spill(hn::Vec<DD> stored, hn::Mask<DI> m) {
+    hn::Store(stored, DD(), depth);
     hn::StoreMaskBits(DI(), m, bits);
   }
   bool Has(std::size_t j) const { return (bits[j / 8] >> (j % 8)) & 1; }
@@ -218,8 +193,6 @@ void WriteSample(VisibilityBuffer& vis, std::size_t index, const LaneOut& out, s
   vis.depth[index] = static_cast<float>(out.depth[j]);
   vis.mesh_id[index] = mesh_id;
   vis.prim_id[index] = prim;
-  vis.b1[index] = static_cast<float>(out.b1[j]);
-  vis.b2[index] = static_cast<float>(out.b2[j]);
 }
 
 // The samples of one block row [bx0, bx1] at pixel row py, whose edge
@@ -261,7 +234,7 @@ std::int64_t RasterizeRow(const RasterTriangle& t, const TriangleLanes& l, std::
       if (hn::AllFalse(di, m)) continue;
     }
     LaneOut out;
-    out.Spill(stored, l, e, m);
+    out.Spill(stored, m);
     for (std::size_t j = 0; j < lanes; ++j) {
       if (!out.Has(j)) continue;
       WriteSample(vis, base + k + j, out, j, mesh_id, t.prim);
@@ -325,7 +298,7 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
     const auto stored = ContractDepth(l, f, hn::Add(px, hn::Mul(x_fixed, unit)),
                                       hn::Add(py, hn::Mul(y_fixed, unit)), e);
     LaneOut out;
-    out.Spill(stored, l, e, m);
+    out.Spill(stored, m);
     for (std::size_t j = 0; j < lanes; ++j) {
       if (!out.Has(j)) continue;
       const std::size_t index = base + static_cast<std::size_t>(index_off[k + j]);

@@ -1,7 +1,8 @@
 // The sample loop: coverage by the three fixed-point edge functions with the
-// top-left bias, depth from the triangle's depth plane, the strict depth test
-// (ties keep the triangle submitted first) and perspective-correct
-// barycentrics of the original triangle.
+// top-left bias, depth by the precision contract, and the strict depth test
+// (ties keep the triangle submitted first); depth and ids are stored, no
+// barycentrics (shading derives them on demand). PerspectiveBary serves the
+// A-buffer's fragments.
 #include <algorithm>
 #include <cmath>
 
@@ -69,12 +70,9 @@ std::int64_t RasterizeTriangleRect(const RasterTriangle& t, std::uint32_t mesh_i
         if (context.depth_test && !DepthCloser(context.format, depth, vis->depth[index])) {
           continue;
         }
-        const glm::dvec3 beta = PerspectiveBary(t, e0, e1, e2);
         vis->depth[index] = depth;
         vis->mesh_id[index] = mesh_id;
         vis->prim_id[index] = t.prim;
-        vis->b1[index] = static_cast<float>(beta.y);
-        vis->b2[index] = static_cast<float>(beta.z);
         ++written;
       }
     }

@@ -203,8 +203,6 @@ void ClearRect(const PixelRect& r, VisibilityBuffer& out) {
     std::fill_n(out.depth.data() + i, n, depth);
     std::fill_n(out.mesh_id.data() + i, n, kNoHit);
     std::fill_n(out.prim_id.data() + i, n, kNoHit);
-    std::fill_n(out.b1.data() + i, n, 0.0f);
-    std::fill_n(out.b2.data() + i, n, 0.0f);
   }
 }
 
@@ -396,7 +394,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   f.context.target = f.kernel.target;
   AllocateSampleBuffers(scene, pattern.offsets.size(), [&] {
     // Sized, not cleared: the tiles clear their own samples (RunFrame).
-    out.Resize(scene.width, scene.height, pattern, options.depth);
+    out.Resize(scene.width, scene.height, pattern, options.depth, /*with_barycentrics=*/false);
   });
   for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
     // Reported even for an empty scene; raster.vertex stays 0: setup

@@ -41,6 +41,26 @@ glm::dvec2 ClipToScreen(double x, double y, double w, int width, int height) {
   return glm::dvec2((x / w + 1.0) * 0.5 * width, (1.0 - y / w) * 0.5 * height);
 }
 
+glm::dvec3 ViewRay(const Camera& camera, int width, int height, glm::dvec2 s) {
+  const double f_y = 1.0 / std::tan(glm::radians(camera.fov_y_deg) / 2.0);
+  const double aspect = static_cast<double>(width) / height;
+  const double ndc_x = 2.0 * s.x / width - 1.0;
+  const double ndc_y = 1.0 - 2.0 * s.y / height;
+  return glm::dvec3(ndc_x * aspect / f_y, ndc_y / f_y, -1.0);
+}
+
+RayBarycentrics::RayBarycentrics(const std::array<glm::dvec3, 3>& q)
+    : edge_planes_{glm::cross(q[1], q[2]), glm::cross(q[2], q[0]), glm::cross(q[0], q[1])} {}
+
+glm::dvec3 RayBarycentrics::At(const glm::dvec3& view_ray) const {
+  const glm::dvec3 volumes(glm::dot(view_ray, edge_planes_[0]),
+                           glm::dot(view_ray, edge_planes_[1]),
+                           glm::dot(view_ray, edge_planes_[2]));
+  const double sum = (volumes.x + volumes.y) + volumes.z;
+  if (sum == 0.0 || !std::isfinite(sum)) return glm::dvec3(1.0 / 3.0);
+  return volumes / sum;
+}
+
 namespace {
 
 std::string Number(double v) {

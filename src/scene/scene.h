@@ -3,6 +3,7 @@
 // and the procedural generators behind the canonical workloads.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -115,6 +116,29 @@ glm::dmat4 ProjectionMatrix(const Camera& camera, double aspect, DepthFormat for
 /// Screen position (pixels, y down, pixel (i,j) covers [i,i+1)×[j,j+1)) of
 /// the clip-space point (x, y, w):  x_s = (x/w + 1)/2·W,  y_s = (1 - y/w)/2·H.
 glm::dvec2 ClipToScreen(double x, double y, double w, int width, int height);
+/// Direction, in view space (the eye at the origin, looking down -z), of the
+/// view ray through screen position `s` (pixels, y down) of a width × height
+/// image: the point of view depth 1 that ProjectionMatrix maps to `s`.
+glm::dvec3 ViewRay(const Camera& camera, int width, int height, glm::dvec2 s);
+
+/// The one definition of a sample's barycentrics (every engine and contract):
+/// perspective-correct, of the original triangle, where the sample's view
+/// ray meets the triangle's plane, in double. With q_k the vertices in view
+/// space, b_k = ray·(q_{k+1} × q_{k+2}) / Σ_j ray·(q_{j+1} × q_{j+2}): the
+/// signed volumes of the ray with each edge, which no clip, snap or fan
+/// piece changes. (1/3, 1/3, 1/3) when the ray runs in the triangle's plane
+/// (a triangle seen exactly edge-on). Built once per triangle, evaluated per
+/// sample.
+class RayBarycentrics {
+ public:
+  RayBarycentrics() = default;
+  explicit RayBarycentrics(const std::array<glm::dvec3, 3>& view_vertices);
+  glm::dvec3 At(const glm::dvec3& view_ray) const;
+
+ private:
+  std::array<glm::dvec3, 3> edge_planes_{};  ///< q_{k+1} × q_{k+2}
+};
+
 /// Checks a camera against an image size and throws Error naming `where`.
 void ValidateCamera(const Camera& camera, int width, int height, const std::string& where);
 

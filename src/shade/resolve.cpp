@@ -117,7 +117,7 @@ class PixelResolver {
         Fail(kWhere, point.Name() + " has alpha " + std::to_string(a) + " outside [0, 1]");
       }
       shader_.CheckIds(point);
-      if (needs_barycentrics_) detail::SurfaceShader::Barycentrics(point);
+      if (needs_barycentrics_) detail::SurfaceShader::StoredBarycentrics(point);
     }
     return opaque;
   }

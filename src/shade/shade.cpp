@@ -31,7 +31,7 @@ std::string SampleName(const VisibilityBuffer& buffer, std::size_t index) {
          std::to_string(pixel % buffer.width) + ", " + std::to_string(pixel / buffer.width) + ")";
 }
 
-void ValidateBuffer(const VisibilityBuffer& buffer, bool needs_barycentrics) {
+void ValidateBuffer(const VisibilityBuffer& buffer) {
   if (buffer.width < 0 || buffer.height < 0 || buffer.pattern.offsets.empty()) {
     Fail(kWhere, "visibility buffer of " + std::to_string(buffer.width) + "x" +
                      std::to_string(buffer.height) + " pixels with " +
@@ -39,15 +39,15 @@ void ValidateBuffer(const VisibilityBuffer& buffer, bool needs_barycentrics) {
   }
   const std::size_t n = static_cast<std::size_t>(buffer.width) * buffer.height *
                         buffer.pattern.offsets.size();
+  if (buffer.has_barycentrics() && (buffer.b1.size() != n || buffer.b2.size() != n)) {
+    Fail(kWhere, "visibility buffer holds " + std::to_string(buffer.b1.size()) + " b1 and " +
+                     std::to_string(buffer.b2.size()) + " b2 barycentrics for " +
+                     std::to_string(n) + " samples");
+  }
   if (buffer.mesh_id.size() != n || buffer.prim_id.size() != n) {
     Fail(kWhere, "visibility buffer holds " + std::to_string(buffer.mesh_id.size()) +
                      " mesh ids and " + std::to_string(buffer.prim_id.size()) +
                      " primitive ids for " + std::to_string(n) + " samples");
-  }
-  if (needs_barycentrics && (buffer.b1.size() != n || buffer.b2.size() != n)) {
-    Fail(kWhere, "visibility buffer holds " + std::to_string(buffer.b1.size()) + " b1 and " +
-                     std::to_string(buffer.b2.size()) + " b2 barycentrics for " +
-                     std::to_string(n) + " samples");
   }
 }
 
@@ -58,8 +58,16 @@ class BufferSample {
       : buffer_(buffer), index_(index) {}
   std::uint32_t mesh_id() const { return buffer_.mesh_id[index_]; }
   std::uint32_t prim_id() const { return buffer_.prim_id[index_]; }
+  bool stored() const { return buffer_.has_barycentrics(); }
   float b1() const { return buffer_.b1[index_]; }
   float b2() const { return buffer_.b2[index_]; }
+  glm::dvec2 position() const {
+    const std::size_t count = buffer_.pattern.offsets.size();
+    const std::size_t pixel = index_ / count;
+    return buffer_.SamplePosition(static_cast<int>(pixel % buffer_.width),
+                                  static_cast<int>(pixel / buffer_.width),
+                                  static_cast<int>(index_ % count));
+  }
   std::string Name() const { return SampleName(buffer_, index_); }
 
  private:
@@ -137,8 +145,10 @@ std::string_view ToString(Shading shading) {
 Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene,
             const ShadeOptions& options) {
   if (options.threads < 0) Fail(kWhere, "threads must be 0 (all) or positive");
-  ValidateBuffer(buffer, detail::NeedsBarycentrics(options.shading));
-  const detail::ShadingFrame frame = detail::MakeShadingFrame(scene, options);
+  ValidateBuffer(buffer);
+  detail::ShadingFrame frame = detail::MakeShadingFrame(scene, options);
+  frame.width = buffer.width;
+  frame.height = buffer.height;
   const int threads = ResolveThreads(options.threads);
   try {
     return ShadeFrame(buffer, frame, threads);

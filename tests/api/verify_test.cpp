@@ -104,8 +104,6 @@ void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) 
   EXPECT_EQ(a.depth, b.depth);
   EXPECT_EQ(a.mesh_id, b.mesh_id);
   EXPECT_EQ(a.prim_id, b.prim_id);
-  EXPECT_EQ(a.b1, b.b1);
-  EXPECT_EQ(a.b2, b.b2);
 }
 
 TEST(Api, ResultsDoNotDependOnThreadsOrTileSize) {

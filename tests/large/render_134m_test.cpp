@@ -10,9 +10,10 @@
 namespace tessera::large {
 namespace {
 
-// Bytes of a VisibilityBuffer: depth, mesh id, prim id, b1, b2 per sample.
+// Bytes of a z-buffer's VisibilityBuffer: depth, mesh id, prim id per
+// sample (no stored barycentrics).
 std::int64_t FrameBytes(const VisibilityBuffer& v) {
-  return static_cast<std::int64_t>(v.num_samples() * 20);
+  return static_cast<std::int64_t>(v.num_samples() * 12);
 }
 
 struct Rect {
@@ -79,8 +80,7 @@ std::int64_t CropDifferences(const VisibilityBuffer& full, const VisibilityBuffe
         const std::size_t i = full.Index(x, y, s);
         const std::uint32_t prim = crop.prim_id[i] == kNoHit ? kNoHit : kept[crop.prim_id[i]];
         differ += full.prim_id[i] != prim || full.mesh_id[i] != crop.mesh_id[i] ||
-                  full.depth[i] != crop.depth[i] || full.b1[i] != crop.b1[i] ||
-                  full.b2[i] != crop.b2[i];
+                  full.depth[i] != crop.depth[i];
       }
     }
   }

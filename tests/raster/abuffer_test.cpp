@@ -164,8 +164,6 @@ TEST(ABuffer, OpaqueOneSampleVisibilityEqualsTheZBuffer) {
       EXPECT_EQ(fr.mesh_id, z.mesh_id[p]) << p;
       EXPECT_EQ(fr.prim_id, z.prim_id[p]) << p;
       EXPECT_EQ(fr.depth, z.depth[p]) << p;
-      EXPECT_EQ(fr.b1, z.b1[p]) << p;
-      EXPECT_EQ(fr.b2, z.b2[p]) << p;
       EXPECT_EQ(fr.coverage, 1u);
     }
   }
@@ -186,8 +184,6 @@ TEST(ABuffer, OpaqueSurfacesPerSampleEqualTheZBufferAtEveryPattern) {
     ASSERT_EQ(opaque.depth, z.depth) << n;
     ASSERT_EQ(opaque.mesh_id, z.mesh_id) << n;
     ASSERT_EQ(opaque.prim_id, z.prim_id) << n;
-    ASSERT_EQ(opaque.b1, z.b1) << n;
-    ASSERT_EQ(opaque.b2, z.b2) << n;
   }
 }
 

@@ -19,7 +19,7 @@
 
 namespace tessera::raster::testing {
 
-/// Counts the samples whose depth bits, ids or barycentric bits differ;
+/// Counts the samples whose depth bits or ids differ;
 /// -1 when the buffers differ in size.
 inline std::int64_t CountDifferences(const VisibilityBuffer& a, const VisibilityBuffer& b) {
   if (a.width != b.width || a.height != b.height || a.num_samples() != b.num_samples()) {
@@ -29,8 +29,7 @@ inline std::int64_t CountDifferences(const VisibilityBuffer& a, const Visibility
   std::int64_t n = 0;
   for (std::size_t i = 0; i < a.num_samples(); ++i) {
     const bool same = bits(a.depth[i]) == bits(b.depth[i]) && a.mesh_id[i] == b.mesh_id[i] &&
-                      a.prim_id[i] == b.prim_id[i] && bits(a.b1[i]) == bits(b.b1[i]) &&
-                      bits(a.b2[i]) == bits(b.b2[i]);
+                      a.prim_id[i] == b.prim_id[i];
     n += same ? 0 : 1;
   }
   return n;

@@ -61,13 +61,28 @@ const OracleTriangle* Find(const std::vector<OracleTriangle>& tris, std::uint32_
   return nullptr;
 }
 
+// The one definition of a sample's barycentrics that shading uses
+// (scene::RayBarycentrics), from the scene's own view matrix and view ray.
+glm::dvec3 DefinedBarycentrics(const scene::Scene& s, std::uint32_t mesh, std::uint32_t prim,
+                               glm::dvec2 p) {
+  const glm::dmat4 model_view = scene::ViewMatrix(s.camera) * s.instances[mesh].model;
+  const scene::Mesh& m = s.meshes[s.instances[mesh].mesh];
+  std::array<glm::dvec3, 3> q;
+  for (int k = 0; k < 3; ++k) {
+    const std::uint32_t v = m.indices[3 * std::size_t{prim} + k];
+    q[k] = glm::dvec3(model_view * glm::dvec4(m.x[v], m.y[v], m.z[v], 1.0));
+  }
+  return scene::RayBarycentrics(q).At(scene::ViewRay(s.camera, s.width, s.height, p));
+}
+
 struct Agreement {
   int agree = 0, edge = 0, tie = 0, unexplained = 0;
   int covered = 0;  ///< agreeing samples where a surface is seen
 };
 
 // Compares every sample of `vis` with the ray caster. Where both see the same
-// triangle, depth and barycentrics must match the hit too; the fast
+// triangle, depth must match the hit, and so must the barycentrics that
+// shading derives for the sample (the rasterizer stores none); the fast
 // contract's depth may also move by its bound, taken from compare's exact
 // geometry.
 Agreement Compare(const scene::Scene& s, const RenderOptions& options,
@@ -98,14 +113,13 @@ Agreement Compare(const scene::Scene& s, const RenderOptions& options,
           EXPECT_NEAR(vis.depth[i], d,
                       2.0 * DepthResolution(options.depth, d) + 1e-12 + fast_bound)
               << "sample " << x << "," << y << "," << k;
-          // A clipped triangle's bound depends on its fan pieces, which can be
-          // slivers that amplify the snap error; it still scales with the
-          // sub-pixel unit (over 150 random clipping scenes the largest error
-          // was 1.4·2^-bits), so allow 4·2^-bits.
-          double tol = testing::BaryTolerance(cam, got->v, band);
-          if (std::isinf(tol)) tol = std::ldexp(4.0, -options.subpixel_bits);
-          EXPECT_NEAR(vis.b1[i], want.hit->b1, tol) << x << "," << y << "," << k;
-          EXPECT_NEAR(vis.b2[i], want.hit->b2, tol) << x << "," << y << "," << k;
+          // Both are the barycentrics of the same ray's hit on the same plane
+          // in double (Cramer's rule here, signed volumes there): they differ
+          // by rounding only, far below 1e-9 on these well-conditioned hits.
+          EXPECT_FALSE(vis.has_barycentrics());
+          const glm::dvec3 b = DefinedBarycentrics(s, vis.mesh_id[i], vis.prim_id[i], p);
+          EXPECT_NEAR(b.y, want.hit->b1, 1e-9) << x << "," << y << "," << k;
+          EXPECT_NEAR(b.z, want.hit->b2, 1e-9) << x << "," << y << "," << k;
           continue;
         }
         const OracleTriangle* expected = Find(tris, want.mesh_id, want.prim_id);

@@ -141,9 +141,10 @@ void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) 
     ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << i;
     ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << i;
     ASSERT_EQ(a.depth[i], b.depth[i]) << i;
-    ASSERT_EQ(a.b1[i], b.b1[i]) << i;
-    ASSERT_EQ(a.b2[i], b.b2[i]) << i;
   }
+  // The z-buffer stores no barycentrics (shading derives them).
+  EXPECT_FALSE(a.has_barycentrics());
+  EXPECT_FALSE(b.has_barycentrics());
 }
 
 // Random soup of triangles around the view, some crossing its borders, the
@@ -202,7 +203,7 @@ TEST(Raster, SamplesOfAPatternAreIndependent) {
         const std::size_t i = all.Index(x, y, k), j = one.Index(x, y, 0);
         ASSERT_EQ(all.prim_id[i], one.prim_id[j]);
         ASSERT_EQ(all.depth[i], one.depth[j]);
-        ASSERT_EQ(all.b1[i], one.b1[j]);
+        ASSERT_EQ(all.mesh_id[i], one.mesh_id[j]);
       }
     }
   }

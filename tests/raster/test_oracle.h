@@ -36,15 +36,18 @@ inline std::string ErrorOf(const std::function<void()>& fn) {
 }
 
 /// Asserts that two visibility buffers hold the same samples bit for bit
-/// (bit patterns, so that -0 against +0 or NaN payloads would show).
+/// (bit patterns, so that -0 against +0 or NaN payloads would show), and the
+/// same stored barycentrics, if any.
 inline void ExpectSameVisibility(const VisibilityBuffer& a, const VisibilityBuffer& b) {
   ASSERT_EQ(a.num_samples(), b.num_samples());
   ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.has_barycentrics(), b.has_barycentrics());
   for (std::size_t i = 0; i < a.num_samples(); ++i) {
     ASSERT_EQ(a.mesh_id[i], b.mesh_id[i]) << "sample " << i;
     ASSERT_EQ(a.prim_id[i], b.prim_id[i]) << "sample " << i;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(a.depth[i]), std::bit_cast<std::uint32_t>(b.depth[i]))
         << "sample " << i;
+    if (!a.has_barycentrics()) continue;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b1[i]), std::bit_cast<std::uint32_t>(b.b1[i]))
         << "sample " << i;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(a.b2[i]), std::bit_cast<std::uint32_t>(b.b2[i]))
@@ -274,27 +277,6 @@ inline double BoundaryDistance(const CameraRays& cam, const ViewTriangle& v, glm
     d = std::min(d, AffineLineDistance(cam, normal * w, glm::dot(normal, v[0]), sample));
   }
   return d;
-}
-
-/// How far snapping can move the perspective-correct barycentrics inside the
-/// triangle: each vertex moves at most `snap` px, which moves the screen
-/// weights by at most 3·snap / (smallest altitude), and the perspective
-/// division scales that by at most w_max / w_min. Infinite for a triangle
-/// not entirely in front of the near plane (its clipped pieces differ).
-inline double BaryTolerance(const CameraRays& cam, const ViewTriangle& v, double snap) {
-  glm::dvec2 s[3];
-  double w_min = std::numeric_limits<double>::infinity(), w_max = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    if (v[k].z < cam.near) return std::numeric_limits<double>::infinity();
-    s[k] = glm::dvec2((v[k].x / (cam.a * v[k].z) + 1.0) * 0.5 * cam.width,
-                      (1.0 - v[k].y / (cam.b * v[k].z)) * 0.5 * cam.height);
-    w_min = std::min(w_min, v[k].z);
-    w_max = std::max(w_max, v[k].z);
-  }
-  const glm::dvec2 e1 = s[1] - s[0], e2 = s[2] - s[0];
-  const double area2 = std::abs(e1.x * e2.y - e1.y * e2.x);
-  const double longest = std::max({glm::length(e1), glm::length(e2), glm::length(s[2] - s[1])});
-  return 3.0 * snap * (longest / area2) * (w_max / w_min) + 1e-5;
 }
 
 /// The edge band of the glossary, 2^-(bits+1)·√2 px, plus slack for the

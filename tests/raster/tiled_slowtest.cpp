@@ -29,12 +29,9 @@ TEST(RasterTiledSlow, CanonicalWorkloadsMatchTheReferenceAt1080p) {
     std::size_t differing = 0;
     for (std::size_t i = 0; i < reference.num_samples(); ++i) {
       differing += reference.prim_id[i] != tiled.prim_id[i] ||
+                   reference.mesh_id[i] != tiled.mesh_id[i] ||
                    std::bit_cast<std::uint32_t>(reference.depth[i]) !=
-                       std::bit_cast<std::uint32_t>(tiled.depth[i]) ||
-                   std::bit_cast<std::uint32_t>(reference.b1[i]) !=
-                       std::bit_cast<std::uint32_t>(tiled.b1[i]) ||
-                   std::bit_cast<std::uint32_t>(reference.b2[i]) !=
-                       std::bit_cast<std::uint32_t>(tiled.b2[i]);
+                       std::bit_cast<std::uint32_t>(tiled.depth[i]);
     }
     EXPECT_EQ(differing, 0u);
     for (const auto& [key, value] : reference_stats.counts) {

@@ -86,6 +86,17 @@ TEST(Resolve, OpaqueOneSampleABufferResolvesToTheZBufferImage) {
   raster::RasterizeReference(s, o, SamplePattern::Center(), z, stats);
   FragmentBuffer f;
   raster::RasterizeABuffer(s, o, SamplePattern::Center(), {&f, nullptr}, stats);
+  // The A-buffer's fragments carry stored barycentrics, the z-buffer none
+  // (shading derives them): give the z-buffer's samples the fragments' own,
+  // so that the two images must agree bit for bit.
+  ASSERT_FALSE(z.has_barycentrics());
+  z.b1.assign(z.num_samples(), 0.0f);
+  z.b2.assign(z.num_samples(), 0.0f);
+  for (std::size_t p = 0; p < f.num_pixels(); ++p) {
+    if (f.first[p + 1] == f.first[p]) continue;
+    z.b1[p] = f.fragments[f.first[p]].b1;
+    z.b2[p] = f.fragments[f.first[p]].b2;
+  }
   for (Shading mode :
        {Shading::kNone, Shading::kAmbient, Shading::kFlat, Shading::kGouraud, Shading::kPhong}) {
     ShadeOptions so;

@@ -40,10 +40,12 @@ inline MethodCheck CheckAgainstZBuffer(const scene::Scene& scene, const RenderOp
   const VisibilityBuffer& a = check.method.visibility;
   const VisibilityBuffer& b = check.zbuffer.visibility;
   for (std::size_t i = 0; i < a.num_samples(); ++i) {
-    check.identical += (a.depth[i] == b.depth[i] && a.mesh_id[i] == b.mesh_id[i] &&
-                        a.prim_id[i] == b.prim_id[i] && a.b1[i] == b.b1[i] && a.b2[i] == b.b2[i])
-                           ? 1
-                           : 0;
+    // The z-buffer stores no barycentrics (shading derives them), so the
+    // stored ones of the method are not compared.
+    check.identical +=
+        (a.depth[i] == b.depth[i] && a.mesh_id[i] == b.mesh_id[i] && a.prim_id[i] == b.prim_id[i])
+            ? 1
+            : 0;
   }
   return check;
 }

@@ -3,6 +3,7 @@
 // order: every caller gets the same colour for the same surface point.
 #include "shade/detail/shader.h"
 
+#include <array>
 #include <string>
 
 namespace tessera::shade::detail {
@@ -15,6 +16,9 @@ constexpr std::string_view kWhere = "shade";
 ShadingFrame MakeShadingFrame(const scene::Scene& scene, const ShadeOptions& options) {
   ShadingFrame frame;
   frame.scene = &scene;
+  frame.view = scene::ViewMatrix(scene.camera);
+  frame.width = scene.width;
+  frame.height = scene.height;
   frame.shading = options.shading;
   const bool lit = options.shading != Shading::kNone && options.shading != Shading::kAmbient;
   if (lit) frame.rig = MakeLightRig(scene);
@@ -100,6 +104,9 @@ void SurfaceShader::Build(std::uint32_t mesh_id, std::uint32_t prim_id, ShadedTr
     t.colour[0] = Illuminate(frame_.rig, m, centroid, t.face);
     return;
   }
+  std::array<glm::dvec3, 3> view_vertices;
+  for (int k = 0; k < 3; ++k) view_vertices[k] = glm::dvec3(frame_.view * glm::dvec4(t.p[k], 1.0));
+  t.bary = scene::RayBarycentrics(view_vertices);
   for (int k = 0; k < 3; ++k) {
     const glm::dvec3 object(f.nx[v[k]], f.ny[v[k]], f.nz[v[k]]);
     t.n[k] = Unit(f.normal_matrix * object) * side;

@@ -26,6 +26,7 @@ struct ShadedTriangle {
   glm::dvec3 p[3];
   glm::dvec3 n[3];
   glm::dvec3 face{0.0};
+  scene::RayBarycentrics bary;  ///< for Gouraud and Phong only
 };
 
 /// Per-instance state fixed for the frame: its mesh, the vertex normals to
@@ -43,6 +44,8 @@ struct InstanceFrame {
 /// Frame-wide shading state shared read-only by every thread.
 struct ShadingFrame {
   const scene::Scene* scene = nullptr;
+  glm::dmat4 view{1.0};      ///< the scene camera's view matrix
+  int width = 0, height = 0;  ///< the shaded buffer's size, for the view rays
   Shading shading = Shading::kFlat;
   LightRig rig;
   std::vector<VertexNormals> computed;  // per scene mesh; empty when not needed
@@ -90,8 +93,9 @@ class TriangleCache {
 
 /// Colours surface points. Checks every id it follows, because a buffer from
 /// a buggy producer must give an Error, not a crash. A Point has mesh_id(),
-/// prim_id(), b1(), b2() (read only by Gouraud and Phong) and Name() (what
-/// an Error calls it: "sample 3 of pixel (4, 5)").
+/// prim_id(), stored b1(), b2() and, for samples, position() (its screen
+/// position) and stored() (whether b1, b2 exist), read only by Gouraud and
+/// Phong, and Name() (what an Error calls it: "sample 3 of pixel (4, 5)").
 class SurfaceShader {
  public:
   explicit SurfaceShader(const ShadingFrame& frame) : frame_(frame) {}
@@ -120,13 +124,13 @@ class SurfaceShader {
       case Shading::kFlat: return Triangle(mesh_id, prim_id).colour[0];
       case Shading::kGouraud: {
         const ShadedTriangle& t = Triangle(mesh_id, prim_id);
-        const glm::dvec3 b = Barycentrics(point);
+        const glm::dvec3 b = Barycentrics(point, t);
         // Gouraud 1971: the vertex intensities, interpolated.
         return b[0] * t.colour[0] + b[1] * t.colour[1] + b[2] * t.colour[2];
       }
       case Shading::kPhong: {
         const ShadedTriangle& t = Triangle(mesh_id, prim_id);
-        const glm::dvec3 b = Barycentrics(point);
+        const glm::dvec3 b = Barycentrics(point, t);
         // Phong 1975: the normal interpolated and renormalised, the model
         // evaluated at the sample's world position.
         const glm::dvec3 p = b[0] * t.p[0] + b[1] * t.p[1] + b[2] * t.p[2];
@@ -138,11 +142,25 @@ class SurfaceShader {
     FailShading();
   }
 
-  /// (b0, b1, b2) of the point: its perspective-correct b1, b2 of the
-  /// original triangle and b0 = 1 − b1 − b2. Throws Error when they are not
+  /// (b0, b1, b2) of the point on its triangle `t`: the point's stored ones
+  /// where its producer stored them, else (a point with a screen position)
+  /// the scene's one definition along its view ray (scene::RayBarycentrics).
+  template <typename Point>
+  glm::dvec3 Barycentrics(const Point& point, const ShadedTriangle& t) const {
+    if constexpr (requires { point.position(); }) {
+      if (!point.stored()) {
+        return t.bary.At(
+            scene::ViewRay(frame_.scene->camera, frame_.width, frame_.height, point.position()));
+      }
+    }
+    return StoredBarycentrics(point);
+  }
+
+  /// (b0, b1, b2) from a point's stored perspective-correct b1, b2 of the
+  /// original triangle, b0 = 1 − b1 − b2. Throws Error when they are not
   /// finite.
   template <typename Point>
-  static glm::dvec3 Barycentrics(const Point& point) {
+  static glm::dvec3 StoredBarycentrics(const Point& point) {
     const double b1 = point.b1(), b2 = point.b2();
     if (!std::isfinite(b1) || !std::isfinite(b2)) FailBarycentrics(point.Name());
     return {1.0 - b1 - b2, b1, b2};
