@@ -255,7 +255,7 @@ void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
       EvaluateEdge(t.edges[0], from_vertex[0]->x0, from_vertex[0]->y0);
   f.twice_area = static_cast<float>(static_cast<double>(area2));
   // Terms below 2^100 keep every product and sum of a sample finite.
-  const float kLargest = std::ldexp(1.0f, 100);
+  constexpr float kLargest = 0x1p100f;
   f.finite = std::fabs(f.z0) < kLargest && std::fabs(f.dz1) < kLargest &&
              std::fabs(f.dz2) < kLargest;
   // docs/verification.md derives |fast - plane| <= u (2M + 7Δ) + O(u²),
@@ -265,8 +265,8 @@ void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
   // sample, as NearestBlockDepth's margin).
   const double m = std::max({std::fabs(z[0]), std::fabs(z[1]), std::fabs(z[2])});
   const double delta = std::max(std::fabs(z[1] - z[0]), std::fabs(z[2] - z[0]));
-  f.bound = f.finite ? std::ldexp((2.0 * m + 7.0 * delta) * (1.0 + std::ldexp(1.0, -10)), -24) +
-                           std::ldexp(scale, -48)
+  // Powers of two as constants: exact products, no ldexp call per triangle.
+  f.bound = f.finite ? (2.0 * m + 7.0 * delta) * (1.0 + 0x1p-10) * 0x1p-24 + scale * 0x1p-48
                      : 0.0;
 }
 
