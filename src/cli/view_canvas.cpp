@@ -5,6 +5,9 @@
 #include <array>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "cli/view.h"
 #include "io/io.h"
 
@@ -44,6 +47,17 @@ class SrgbEncoder {
   std::array<double, 255> thresholds_{};
 };
 
+/// One shaded pixel over the background, as the display shows it.
+std::uint32_t DisplayPixel(const glm::vec4& p, const SrgbEncoder& encoder) {
+  // Premultiplied "over": colour + (1 - alpha) · background.
+  const float rest = (1.0f - std::clamp(p.a, 0.0f, 1.0f)) * kBackground;
+  std::uint32_t argb = 0xFF000000u;
+  for (int c = 0; c < 3; ++c) {
+    argb |= encoder.Level(static_cast<double>(p[c] + rest)) << (16 - 8 * c);
+  }
+  return argb;
+}
+
 }  // namespace
 
 Orbit OrbitOf(const scene::Camera& camera) {
@@ -71,16 +85,14 @@ void ToCanvas(const Image& image, Canvas& canvas) {
   canvas.width = image.width;
   canvas.height = image.height;
   canvas.pixels.resize(image.pixels.size());
-  for (std::size_t i = 0; i < image.pixels.size(); ++i) {
-    const glm::vec4& p = image.pixels[i];
-    // Premultiplied "over": colour + (1 - alpha) · background.
-    const float rest = (1.0f - std::clamp(p.a, 0.0f, 1.0f)) * kBackground;
-    std::uint32_t argb = 0xFF000000u;
-    for (int c = 0; c < 3; ++c) {
-      argb |= encoder.Level(static_cast<double>(p[c] + rest)) << (16 - 8 * c);
+  // Each pixel on its own, so rows in parallel give the same bytes; a third
+  // of a 720p frame's time on one core otherwise.
+  const auto convert = [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      canvas.pixels[i] = DisplayPixel(image.pixels[i], encoder);
     }
-    canvas.pixels[i] = argb;
-  }
+  };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, image.pixels.size(), 16384), convert);
 }
 
 void DarkenStrip(Canvas& canvas, int rows) {
