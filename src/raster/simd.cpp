@@ -428,9 +428,10 @@ constexpr std::uint32_t kPrefetchAhead = 4;
 // Rows of a box whose depth is prefetched (a box row is one or two lines).
 constexpr int kPrefetchRows = 16;
 
-void PrefetchRecord(const RasterTriangle& t) {
+// The lines of the record the tile stage reads (records are line-aligned).
+void PrefetchRecord(const RasterTriangle& t, std::size_t bytes) {
   const auto* p = reinterpret_cast<const char*>(&t);
-  for (std::size_t b = 0; b < sizeof(RasterTriangle); b += 64) hwy::Prefetch(p + b);
+  for (std::size_t b = 0; b < bytes; b += 64) hwy::Prefetch(p + b);
 }
 
 void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
@@ -449,12 +450,17 @@ void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
 void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::size_t n,
                      const TileInput& input, EdgeScratch& scratch, TileCounts& counts) {
   const TileTables& tab = *input.tables;
+  const std::size_t record_bytes =
+      input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
   for (std::size_t k = 0; k < n; ++k) {
     // The set-up triangles of a pass (megabytes) and the tile's depth have
-    // mostly left the cache when the tile runs: fetch the record (280
-    // bytes, 5 lines) 2·kPrefetchAhead entries ahead, and the depth under
-    // the box of the one kPrefetchAhead ahead (its record arrived by now).
-    if (k + 2 * kPrefetchAhead < n) PrefetchRecord(chunk.triangles[index[k + 2 * kPrefetchAhead]]);
+    // mostly left the cache when the tile runs: fetch the record's lines the
+    // stage reads (3 under fast, 4 under exact) 2·kPrefetchAhead entries
+    // ahead, and the depth under the box of the one kPrefetchAhead ahead
+    // (its record arrived by now).
+    if (k + 2 * kPrefetchAhead < n) {
+      PrefetchRecord(chunk.triangles[index[k + 2 * kPrefetchAhead]], record_bytes);
+    }
     if (k + kPrefetchAhead < n) PrefetchDepth(chunk.triangles[index[k + kPrefetchAhead]], input);
     const RasterTriangle& t = chunk.triangles[index[k]];
     const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),

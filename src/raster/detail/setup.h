@@ -22,6 +22,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -64,18 +65,29 @@ bool MakeDepthPlane(const std::array<glm::dvec3, 3>& points, DepthPlane& plane);
 
 /// One triangle (or one fan piece of a clipped triangle) ready for the sample
 /// loop. Vertices are in positive order (TwiceSignedArea > 0); `front`
-/// records the facing before that reordering.
-struct RasterTriangle {
+/// records the facing before that reordering. Laid out by who reads it, on
+/// 64-byte lines: the z-buffer under the fast contract reads the first three
+/// lines (edges, box, fast terms, ids), under the exact one also the plane;
+/// only the A-buffer reads the last two (its fragments' barycentrics).
+struct alignas(64) RasterTriangle {
   std::array<Edge, 3> edges;      ///< edge k opposite vertex k
   int px_min = 0, px_max = -1;    ///< pixel bounding box, clamped to the viewport
   int py_min = 0, py_max = -1;
-  DepthPlane depth;
-  std::array<double, 3> inv_w{};  ///< 1 / clip w per vertex
-  std::array<glm::dvec3, 3> bary; ///< barycentrics in the original triangle
   FastDepth fast;
   std::uint32_t prim = 0;         ///< triangle index in the mesh
   bool front = true;
+  DepthPlane depth;
+  std::array<double, 3> inv_w{};  ///< 1 / clip w per vertex
+  std::array<glm::dvec3, 3> bary; ///< barycentrics in the original triangle
 };
+
+/// Bytes of a record the z-buffer's tile stage reads under each contract
+/// (what it prefetches).
+inline constexpr std::size_t kFastRecordBytes = offsetof(RasterTriangle, depth);
+inline constexpr std::size_t kExactRecordBytes =
+    offsetof(RasterTriangle, depth) + sizeof(DepthPlane);
+static_assert(kFastRecordBytes <= 3 * 64 && kExactRecordBytes <= 4 * 64,
+              "the z-buffer reads three lines of a record under fast, four under exact");
 
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
 /// and t.depth. Every setup path calls it last, so records stay equal.
