@@ -1,5 +1,5 @@
 // The foundation's acceptance scenes at their full 1920×1080: zero
-// unexplained samples against Embree.
+// unexplained samples against Embree, under both precision contracts.
 #include <gtest/gtest.h>
 
 #include "api/api.h"
@@ -15,10 +15,14 @@ TEST_P(CanonicalScene, VerifiesWithNoUnexplainedSamples) {
       std::string(TESSERA_SOURCE_DIR) + "/scenes/" + GetParam() + ".json", {}, stats);
   ASSERT_EQ(s.width, 1920);
   ASSERT_EQ(s.height, 1080);
-  const api::Verification v = api::Verify(s, RenderOptions{});
-  EXPECT_EQ(v.report.unexplained, 0)
-      << "edge " << v.report.edge << ", depth_tie " << v.report.depth_tie;
-  EXPECT_EQ(v.report.samples, 1920 * 1080);
+  for (Precision precision : {Precision::kFast, Precision::kExact}) {
+    RenderOptions options;
+    options.precision = precision;
+    const api::Verification v = api::Verify(s, options);
+    EXPECT_EQ(v.report.unexplained, 0) << ToString(precision) << ": edge " << v.report.edge
+                                       << ", depth_tie " << v.report.depth_tie;
+    EXPECT_EQ(v.report.samples, 1920 * 1080);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Api, CanonicalScene,

@@ -43,20 +43,25 @@ TEST_P(ExtremeScene, EveryMismatchIsExplained) {
   for (DepthFormat format :
        {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU24, DepthFormat::kU16}) {
     for (std::uint32_t cull : {std::uint32_t{kCullFrustum}, kCullFrustum | kCullBackface}) {
-      RenderOptions options;
-      options.depth = format;
-      options.cull = cull;
-      const Frames f = Render(scene, options);
-      const compare::Report r = compare::CompareBuffers(f.raster, f.truth, scene, options);
-      std::printf(
-          "%s %s cull %s: edge %lld, tie %lld (largest %.2f of the resolution), "
-          "unexplained %lld\n",
-          GetParam(), std::string(ToString(format)).c_str(), CullToString(cull).c_str(),
-          static_cast<long long>(r.edge), static_cast<long long>(r.depth_tie),
-          test::LargestTie(scene, options, f.raster, f.truth, r),
-          static_cast<long long>(r.unexplained));
-      test::ExplainUnexplained(scene, options, f.raster, f.truth, r, 3);
-      EXPECT_EQ(r.unexplained, 0) << ToString(format) << ", cull " << CullToString(cull);
+      for (Precision precision : {Precision::kFast, Precision::kExact}) {
+        RenderOptions options;
+        options.depth = format;
+        options.cull = cull;
+        options.precision = precision;
+        const Frames f = Render(scene, options);
+        const compare::Report r = compare::CompareBuffers(f.raster, f.truth, scene, options);
+        std::printf(
+            "%s %s %s cull %s: edge %lld, tie %lld (largest %.2f of the resolution), "
+            "unexplained %lld\n",
+            GetParam(), std::string(ToString(format)).c_str(),
+            std::string(ToString(precision)).c_str(), CullToString(cull).c_str(),
+            static_cast<long long>(r.edge), static_cast<long long>(r.depth_tie),
+            test::LargestTie(scene, options, f.raster, f.truth, r),
+            static_cast<long long>(r.unexplained));
+        test::ExplainUnexplained(scene, options, f.raster, f.truth, r, 3);
+        EXPECT_EQ(r.unexplained, 0) << ToString(format) << " " << ToString(precision)
+                                    << ", cull " << CullToString(cull);
+      }
     }
   }
 }

@@ -48,8 +48,8 @@ scene::Scene RandomSoup(std::uint64_t seed, int n, double size, int width, int h
 TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
   // 9000 triangles in 3 instances: several chunks per instance.
   const scene::Scene s = RandomSoup(21, 9000, 0.6, 150, 90, 3);
-  for (int threads : {1, 2, 7, 16}) {
-    for (int tile : {32, 64, 128}) {
+  for (int threads : {1, 2, 3, 8, 16}) {
+    for (int tile : {16, 32, 64, 128}) {
       RenderOptions options;
       options.threads = threads;
       options.tile_px = tile;
