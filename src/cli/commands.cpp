@@ -247,6 +247,7 @@ int RunImageCommand(const RenderArgs& args, bool ray_cast) {
                " (" + Describe(s, options) + ")");
   if (!ray_cast && options.method == Method::kHiddenLine &&
       std::filesystem::path(args.output).extension() == ".svg") {
+    if (args.repeat > 1) Fail("--repeat", "times raster frames; an SVG is drawn once");
     api::Frame vectors;
     api::WriteHiddenLineSvg(args.output, s, options, vectors.stats);
     vectors.stats.info["method"] = std::string(ToString(options.method));
