@@ -257,7 +257,9 @@ def memory_section(data):
             for b in sorted(runs, key=lambda b: (b["pos"][0], int(b["params"]["threads"])))]
     return (["## Memory bandwidth (memory_bench)", "",
              "Streaming over 256 MiB buffers split into one contiguous range per thread: "
-             "read (sum of 64-bit words), write (fill), copy (memcpy; bytes read + written).",
+             "read (sum of 64-bit words), write (fill), copy (memcpy; bytes read + written), "
+             "first_touch (fill of memory fresh from the system, 2 MiB pages advised: page "
+             "faults and the kernel's zeroing included, the floor of a fresh frame's writes).",
              ""] + table(["kind", "threads", "GB/s"], rows, ["---", "---:", "---:"]))
 
 
