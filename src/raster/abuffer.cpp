@@ -456,6 +456,7 @@ void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptio
   f.scene = &scene;
   f.options = &options;
   f.setup = MakeSetupContext(scene, options, pattern);
+  f.setup.fast_depth = false;  // the A-buffer evaluates the exact contract
   f.sample.width = f.setup.width;
   f.sample.subpixel_bits = f.setup.subpixel_bits;
   f.sample.format = options.depth;

@@ -108,8 +108,8 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
   // minus one): each value is within 5 u · scale + O(u²) of the exact plane,
   // u = 2^-53, at a sample and at a corner alike. 2^-48 · scale (= 32 u ·
   // scale) covers both with room to spare.
-  const double margin = std::ldexp(scale, -48) +
-                        (precision == Precision::kFast && t.fast.finite ? t.fast.bound : 0.0);
+  const double margin =
+      std::ldexp(scale, -48) + (UsesFastDepth(t, precision) ? t.fast.bound : 0.0);
   nearest = reversed ? nearest + margin : nearest - margin;
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }

@@ -57,6 +57,7 @@ SetupContext MakeSetupContext(const scene::Scene& scene, const RenderOptions& op
   context.subpixel_bits = bits;
   context.cull = options.cull;
   context.front_face = options.front_face;
+  context.fast_depth = options.precision == Precision::kFast;
   for (const glm::dvec2& o : pattern.offsets) {
     context.sample_x.push_back(OffsetToFixed(o.x, bits));
     context.sample_y.push_back(OffsetToFixed(o.y, bits));

@@ -180,7 +180,7 @@ Fate SetupPiece(const SetupContext& context, std::array<ScreenVertex, 3> v, std:
   }
   t.prim = prim;
   t.front = front;
-  SetFastDepth(t, bits);
+  if (context.fast_depth) SetFastDepth(t, bits);
   return Fate::kRasterized;
 }
 

@@ -209,7 +209,7 @@ void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
 }
 
 // The record of lane j, as SetupPiece builds it (emplace_back, then fields).
-void AppendRecord(const Lanes& l, int j, std::uint32_t prim, int bits,
+void AppendRecord(const Lanes& l, int j, std::uint32_t prim, const SetupContext& context,
                   std::vector<RasterTriangle>& out) {
   RasterTriangle& t = out.emplace_back();
   for (int e = 0; e < 3; ++e) {
@@ -230,7 +230,7 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, int bits,
   t.bary[2][3 - second] = 1.0;
   t.prim = prim;
   t.front = l.front[j] != 0;
-  SetFastDepth(t, bits);
+  if (context.fast_depth) SetFastDepth(t, context.subpixel_bits);
 }
 
 void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
@@ -246,7 +246,7 @@ void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
       const std::uint32_t prim = packet.prim[first + j];
       switch (out.fate[j]) {
         case kLaneRasterized:
-          AppendRecord(out, j, prim, context.subpixel_bits, batch.triangles);
+          AppendRecord(out, j, prim, context, batch.triangles);
           ++batch.counts.rasterized;
           break;
         case kLaneZeroArea:

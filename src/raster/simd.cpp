@@ -108,7 +108,7 @@ TriangleLanes MakeTriangleLanes(const RasterTriangle& t, Precision precision) {
   const DD dd;
   const DF df;
   TriangleLanes l;
-  l.fast = precision == Precision::kFast && t.fast.finite;
+  l.fast = UsesFastDepth(t, precision);
   l.z0 = hn::Set(df, t.fast.z0);
   l.dz1 = hn::Set(df, t.fast.dz1);
   l.dz2 = hn::Set(df, t.fast.dz2);
@@ -137,6 +137,13 @@ DepthLanes MakeDepthLanes(const TileTables& tab) {
   return d;
 }
 
+// StoreDepth of clamped window depths d: the integer formats' quantization,
+// then the float the format keeps (promoted back, exactly).
+hn::Vec<DD> StoredValue(const DepthLanes& f, hn::Vec<DD> d) {
+  if (f.depth_bits != 0) d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
+  return hn::PromoteTo(DD(), hn::DemoteTo(DF(), d));
+}
+
 // The stored depth at sample positions (x, y) in pixels, as SampleDepth:
 // d0 + ((x - x0)·ddx + (y - y0)·ddy), clamped as std::clamp does, then
 // StoreDepth's quantization and the float it keeps (promoted back, exactly).
@@ -147,8 +154,7 @@ hn::Vec<DD> StoredDepth(const TriangleLanes& l, const DepthLanes& f, hn::Vec<DD>
                                  hn::Mul(hn::Sub(y, l.y0), l.ddy)));
   const auto zero = hn::Zero(dd), one = hn::Set(dd, 1.0);
   d = hn::IfThenElse(hn::Lt(d, zero), zero, hn::IfThenElse(hn::Lt(one, d), one, d));
-  if (f.depth_bits != 0) d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
-  return hn::PromoteTo(dd, hn::DemoteTo(DF(), d));
+  return StoredValue(f, d);
 }
 
 // The fast contract's stored depth from the lanes' unbiased edge values, as
@@ -163,10 +169,7 @@ hn::Vec<DD> StoredFastDepth(const TriangleLanes& l, const DepthLanes& f, const h
   auto z = hn::Add(l.z0, hn::Add(hn::Mul(w1, l.dz1), hn::Mul(w2, l.dz2)));
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
   z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
-  auto d = hn::PromoteTo(dd, z);
-  if (f.depth_bits == 0) return d;
-  d = hn::Div(hn::Round(hn::Mul(d, f.levels)), f.levels);
-  return hn::PromoteTo(dd, hn::DemoteTo(df, d));
+  return StoredValue(f, hn::PromoteTo(dd, z));
 }
 
 // The stored depth of the lanes by the triangle's contract.

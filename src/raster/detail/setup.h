@@ -90,8 +90,15 @@ static_assert(kFastRecordBytes <= 3 * 64 && kExactRecordBytes <= 4 * 64,
               "the z-buffer reads three lines of a record under fast, four under exact");
 
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
-/// and t.depth. Every setup path calls it last, so records stay equal.
+/// and t.depth. Every setup path calls it last (when the context asks for
+/// the fast terms), so records stay equal.
 void SetFastDepth(RasterTriangle& t, int subpixel_bits);
+
+/// Whether the triangle's samples take the fast contract's depth: under
+/// that contract, when its fp32 terms are usable (else the exact depth).
+inline bool UsesFastDepth(const RasterTriangle& t, Precision precision) {
+  return precision == Precision::kFast && t.fast.finite;
+}
 
 /// Per-frame constants of setup.
 struct SetupContext {
@@ -106,6 +113,9 @@ struct SetupContext {
   /// TileKernel::target); 0 runs the scalar code, which the reference keeps
   /// as the oracle. Either gives the same bits.
   std::int64_t target = 0;
+  /// Whether setup fills each record's fast-contract terms (RasterTriangle::
+  /// fast): only a z-buffer frame under the fast contract reads them.
+  bool fast_depth = true;
 };
 
 /// Triangle counters by fate. Each input triangle gets exactly one of

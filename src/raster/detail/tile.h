@@ -54,9 +54,7 @@ inline float FastSampleDepth(const FastDepth& f, std::int64_t e1, std::int64_t e
 /// The stored depth of a covered sample by `context`'s contract.
 inline float ContractDepth(const RasterTriangle& t, std::int64_t sx, std::int64_t sy,
                            std::int64_t e1, std::int64_t e2, const SampleContext& context) {
-  if (context.precision == Precision::kFast && t.fast.finite) {
-    return FastSampleDepth(t.fast, e1, e2, context.format);
-  }
+  if (UsesFastDepth(t, context.precision)) return FastSampleDepth(t.fast, e1, e2, context.format);
   return SampleDepth(t, sx, sy, context.subpixel_bits, context.format);
 }
 
