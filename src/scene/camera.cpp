@@ -3,6 +3,7 @@
 // the clip-to-screen mapping, and the checks that make a camera usable.
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -41,12 +42,11 @@ glm::dvec2 ClipToScreen(double x, double y, double w, int width, int height) {
   return glm::dvec2((x / w + 1.0) * 0.5 * width, (1.0 - y / w) * 0.5 * height);
 }
 
-glm::dvec3 ViewRay(const Camera& camera, int width, int height, glm::dvec2 s) {
-  const double f_y = 1.0 / std::tan(glm::radians(camera.fov_y_deg) / 2.0);
-  const double aspect = static_cast<double>(width) / height;
-  const double ndc_x = 2.0 * s.x / width - 1.0;
-  const double ndc_y = 1.0 - 2.0 * s.y / height;
-  return glm::dvec3(ndc_x * aspect / f_y, ndc_y / f_y, -1.0);
+ViewRays::ViewRays(const Camera& camera, int width, int height)
+    : width_(width),
+      height_(height),
+      tan_y_(std::tan(camera.fov_y_deg * std::numbers::pi / 360.0)) {
+  tan_x_ = tan_y_ * static_cast<double>(width) / height;
 }
 
 RayBarycentrics::RayBarycentrics(const std::array<glm::dvec3, 3>& q)

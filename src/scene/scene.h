@@ -116,10 +116,28 @@ glm::dmat4 ProjectionMatrix(const Camera& camera, double aspect, DepthFormat for
 /// Screen position (pixels, y down, pixel (i,j) covers [i,i+1)×[j,j+1)) of
 /// the clip-space point (x, y, w):  x_s = (x/w + 1)/2·W,  y_s = (1 - y/w)/2·H.
 glm::dvec2 ClipToScreen(double x, double y, double w, int width, int height);
-/// Direction, in view space (the eye at the origin, looking down -z), of the
-/// view ray through screen position `s` (pixels, y down) of a width × height
-/// image: the point of view depth 1 that ProjectionMatrix maps to `s`.
-glm::dvec3 ViewRay(const Camera& camera, int width, int height, glm::dvec2 s);
+/// The view rays of a width × height image of `camera`: At(s) is the
+/// direction, in view space (the eye at the origin, looking down -z),
+/// through screen position `s` (pixels, y down), the point of view depth 1
+/// that ProjectionMatrix maps to `s`. Built once per frame, evaluated per
+/// sample.
+class ViewRays {
+ public:
+  ViewRays() = default;
+  ViewRays(const Camera& camera, int width, int height);
+  glm::dvec3 At(glm::dvec2 s) const {
+    const double ndc_x = 2.0 * s.x / width_ - 1.0;
+    const double ndc_y = 1.0 - 2.0 * s.y / height_;
+    return glm::dvec3(ndc_x * tan_x_, ndc_y * tan_y_, -1.0);
+  }
+  /// Half the view's width and height at view depth 1.
+  double tan_x() const { return tan_x_; }
+  double tan_y() const { return tan_y_; }
+
+ private:
+  double width_ = 1.0, height_ = 1.0;
+  double tan_x_ = 0.0, tan_y_ = 0.0;
+};
 
 /// The one definition of a sample's barycentrics (every engine and contract):
 /// perspective-correct, of the original triangle, where the sample's view

@@ -24,11 +24,21 @@ constexpr std::string_view kWhere = "shade";
 /// the per-thread triangle cache (detail/shader.h) and give ~2000 tasks at 1080p.
 constexpr int kTilePx = 32;
 
-std::string SampleName(const VisibilityBuffer& buffer, std::size_t index) {
+/// Pixel (x, y) and pattern sample s of a VisibilityBuffer index.
+struct SampleCoordinates {
+  int x, y, s;
+};
+SampleCoordinates CoordinatesOf(const VisibilityBuffer& buffer, std::size_t index) {
   const std::size_t count = buffer.pattern.offsets.size();
   const std::size_t pixel = index / count;
-  return "sample " + std::to_string(index % count) + " of pixel (" +
-         std::to_string(pixel % buffer.width) + ", " + std::to_string(pixel / buffer.width) + ")";
+  return {static_cast<int>(pixel % buffer.width), static_cast<int>(pixel / buffer.width),
+          static_cast<int>(index % count)};
+}
+
+std::string SampleName(const VisibilityBuffer& buffer, std::size_t index) {
+  const SampleCoordinates c = CoordinatesOf(buffer, index);
+  return "sample " + std::to_string(c.s) + " of pixel (" + std::to_string(c.x) + ", " +
+         std::to_string(c.y) + ")";
 }
 
 void ValidateBuffer(const VisibilityBuffer& buffer) {
@@ -62,11 +72,8 @@ class BufferSample {
   float b1() const { return buffer_.b1[index_]; }
   float b2() const { return buffer_.b2[index_]; }
   glm::dvec2 position() const {
-    const std::size_t count = buffer_.pattern.offsets.size();
-    const std::size_t pixel = index_ / count;
-    return buffer_.SamplePosition(static_cast<int>(pixel % buffer_.width),
-                                  static_cast<int>(pixel / buffer_.width),
-                                  static_cast<int>(index_ % count));
+    const SampleCoordinates c = CoordinatesOf(buffer_, index_);
+    return buffer_.SamplePosition(c.x, c.y, c.s);
   }
   std::string Name() const { return SampleName(buffer_, index_); }
 
@@ -147,8 +154,7 @@ Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene,
   if (options.threads < 0) Fail(kWhere, "threads must be 0 (all) or positive");
   ValidateBuffer(buffer);
   detail::ShadingFrame frame = detail::MakeShadingFrame(scene, options);
-  frame.width = buffer.width;
-  frame.height = buffer.height;
+  frame.rays = scene::ViewRays(scene.camera, buffer.width, buffer.height);
   const int threads = ResolveThreads(options.threads);
   try {
     return ShadeFrame(buffer, frame, threads);

@@ -72,7 +72,7 @@ glm::dvec3 DefinedBarycentrics(const scene::Scene& s, std::uint32_t mesh, std::u
     const std::uint32_t v = m.indices[3 * std::size_t{prim} + k];
     q[k] = glm::dvec3(model_view * glm::dvec4(m.x[v], m.y[v], m.z[v], 1.0));
   }
-  return scene::RayBarycentrics(q).At(scene::ViewRay(s.camera, s.width, s.height, p));
+  return scene::RayBarycentrics(q).At(scene::ViewRays(s.camera, s.width, s.height).At(p));
 }
 
 struct Agreement {

@@ -19,12 +19,7 @@ double DepthTieTolerance(DepthFormat format, double d) {
 }
 
 double FastDepthBound(const ScreenTriangle& triangle, double d, int subpixel_bits) {
-  double diameter = 0.0;
-  for (std::size_t i = 0; i < triangle.polygon.size(); ++i) {
-    for (std::size_t j = i + 1; j < triangle.polygon.size(); ++j) {
-      diameter = std::fmax(diameter, glm::length(triangle.polygon[i] - triangle.polygon[j]));
-    }
-  }
+  const double diameter = triangle.diameter;
   const double snap = std::ldexp(1.0, -(subpixel_bits + 1)) * std::sqrt(2.0);
   const double largest = std::fabs(d) + triangle.depth_gradient * (diameter + snap);
   const double spread = triangle.depth_gradient * (diameter + 2.0 * snap);

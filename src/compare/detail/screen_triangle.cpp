@@ -31,8 +31,7 @@ TriangleCache::TriangleCache(const scene::Scene& scene, DepthFormat format)
       view_(scene::ViewMatrix(scene.camera)),
       projection_(scene::ProjectionMatrix(
           scene.camera, static_cast<double>(scene.width) / scene.height, format)) {
-  tan_y_ = std::tan(scene.camera.fov_y_deg * std::numbers::pi / 360.0);
-  tan_x_ = tan_y_ * static_cast<double>(scene.width) / scene.height;
+  rays_ = scene::ViewRays(scene.camera, scene.width, scene.height);
 }
 
 const ScreenTriangle& TriangleCache::Get(std::uint32_t mesh, std::uint32_t prim) {
@@ -40,12 +39,6 @@ const ScreenTriangle& TriangleCache::Get(std::uint32_t mesh, std::uint32_t prim)
   auto it = cache_.find(key);
   if (it == cache_.end()) it = cache_.emplace(key, Build(mesh, prim)).first;
   return it->second;
-}
-
-glm::dvec3 TriangleCache::ViewRay(glm::dvec2 s) const {
-  const double ndc_x = 2.0 * s.x / scene_.width - 1.0;
-  const double ndc_y = 1.0 - 2.0 * s.y / scene_.height;
-  return glm::dvec3(ndc_x * tan_x_, ndc_y * tan_y_, -1.0);
 }
 
 ScreenTriangle TriangleCache::Build(std::uint32_t mesh, std::uint32_t prim) const {
@@ -67,12 +60,12 @@ ScreenTriangle TriangleCache::Build(std::uint32_t mesh, std::uint32_t prim) cons
   t.offset = glm::dot(t.normal, view_pos[0]);
 
   // d = A + B / w with |B| = n f / (f - n) in every format, and 1/w at screen
-  // s is dot(normal, ViewRay(s)) / offset, affine in s; hence |∇d|.
+  // s is dot(normal, rays_.At(s)) / offset, affine in s; hence |∇d|.
   const double n = scene_.camera.near;
   const double f = scene_.camera.far;
   const double b = n * f / (f - n);
-  const glm::dvec2 grad_inv_w(t.normal.x * tan_x_ * 2.0 / scene_.width,
-                              -t.normal.y * tan_y_ * 2.0 / scene_.height);
+  const glm::dvec2 grad_inv_w(t.normal.x * rays_.tan_x() * 2.0 / scene_.width,
+                              -t.normal.y * rays_.tan_y() * 2.0 / scene_.height);
   t.depth_gradient = t.offset != 0.0 ? b * glm::length(grad_inv_w) / std::fabs(t.offset)
                                      : std::numeric_limits<double>::infinity();
 
@@ -89,11 +82,16 @@ ScreenTriangle TriangleCache::Build(std::uint32_t mesh, std::uint32_t prim) cons
                                               scene_.width, scene_.height));
     }
   }
+  for (std::size_t i = 0; i < t.polygon.size(); ++i) {
+    for (std::size_t j = i + 1; j < t.polygon.size(); ++j) {
+      t.diameter = std::fmax(t.diameter, glm::length(t.polygon[i] - t.polygon[j]));
+    }
+  }
   return t;
 }
 
 double TriangleCache::WindowDepthAt(const ScreenTriangle& triangle, glm::dvec2 s) const {
-  const double denom = glm::dot(triangle.normal, ViewRay(s));
+  const double denom = glm::dot(triangle.normal, rays_.At(s));
   const double w = denom != 0.0 ? triangle.offset / denom : 0.0;
   if (!(w > 0.0) || !std::isfinite(w)) return std::numeric_limits<double>::quiet_NaN();
   return WindowDepth(format_, scene_.camera.near, scene_.camera.far, w);

@@ -24,6 +24,8 @@ struct ScreenTriangle {
   /// |∇d|: window depth change per pixel of screen motion (d is affine in
   /// screen space); infinite for a plane through the eye (seen edge-on).
   double depth_gradient = 0.0;
+  /// Largest distance between two points of `polygon` (pixels).
+  double diameter = 0.0;
 };
 
 /// Builds and caches ScreenTriangles of one scene, camera and image size.
@@ -40,14 +42,12 @@ class TriangleCache {
 
  private:
   ScreenTriangle Build(std::uint32_t mesh, std::uint32_t prim) const;
-  glm::dvec3 ViewRay(glm::dvec2 s) const;
 
   const scene::Scene& scene_;
   DepthFormat format_;
   glm::dmat4 view_;
   glm::dmat4 projection_;
-  double tan_x_ = 0.0;
-  double tan_y_ = 0.0;
+  scene::ViewRays rays_;
   std::unordered_map<std::uint64_t, ScreenTriangle> cache_;
 };
 

@@ -17,8 +17,6 @@ ShadingFrame MakeShadingFrame(const scene::Scene& scene, const ShadeOptions& opt
   ShadingFrame frame;
   frame.scene = &scene;
   frame.view = scene::ViewMatrix(scene.camera);
-  frame.width = scene.width;
-  frame.height = scene.height;
   frame.shading = options.shading;
   const bool lit = options.shading != Shading::kNone && options.shading != Shading::kAmbient;
   if (lit) frame.rig = MakeLightRig(scene);

@@ -44,8 +44,8 @@ struct InstanceFrame {
 /// Frame-wide shading state shared read-only by every thread.
 struct ShadingFrame {
   const scene::Scene* scene = nullptr;
-  glm::dmat4 view{1.0};      ///< the scene camera's view matrix
-  int width = 0, height = 0;  ///< the shaded buffer's size, for the view rays
+  glm::dmat4 view{1.0};  ///< the scene camera's view matrix
+  scene::ViewRays rays;  ///< of the shaded buffer's size (set by Shade)
   Shading shading = Shading::kFlat;
   LightRig rig;
   std::vector<VertexNormals> computed;  // per scene mesh; empty when not needed
@@ -149,8 +149,7 @@ class SurfaceShader {
   glm::dvec3 Barycentrics(const Point& point, const ShadedTriangle& t) const {
     if constexpr (requires { point.position(); }) {
       if (!point.stored()) {
-        return t.bary.At(
-            scene::ViewRay(frame_.scene->camera, frame_.width, frame_.height, point.position()));
+        return t.bary.At(frame_.rays.At(point.position()));
       }
     }
     return StoredBarycentrics(point);
