@@ -307,9 +307,11 @@ int RunView(const ViewArgs& args) {
     window.SetTitle("tessera view: " + status);
     const bool save = !shots.empty() || st.shot;
     window.Present(canvas, save ? &shot : nullptr);
-    frame_ms.push_back(std::chrono::duration<double, std::milli>(
-                           std::chrono::steady_clock::now() - start)
-                           .count());
+    if (benchmark) {
+      frame_ms.push_back(std::chrono::duration<double, std::milli>(
+                             std::chrono::steady_clock::now() - start)
+                             .count());
+    }
     if (save) {
       char name[32];
       std::snprintf(name, sizeof name, "frame-%06d.png", saved++);
