@@ -20,10 +20,13 @@ TileGrid MakeTileGrid(int width, int height, int tile_px) {
 
 namespace {
 
-TileSpan TilesOf(const TileGrid& grid, const RasterTriangle& t) {
-  if (t.px_min > t.px_max || t.py_min > t.py_max) return TileSpan{};  // box clamped away
-  return TileSpan{t.px_min / grid.tile_px, t.px_max / grid.tile_px, t.py_min / grid.tile_px,
-                  t.py_max / grid.tile_px};
+// Either record type: both keep the pixel box in the same fields.
+template <class Record>
+TileSpan TilesOf(const TileGrid& grid, const Record& t) {
+  const int px_min = t.px_min, px_max = t.px_max, py_min = t.py_min, py_max = t.py_max;
+  if (px_min > px_max || py_min > py_max) return TileSpan{};  // box clamped away
+  return TileSpan{px_min / grid.tile_px, px_max / grid.tile_px, py_min / grid.tile_px,
+                  py_max / grid.tile_px};
 }
 
 bool IsLarge(const TileGrid& grid, const TileSpan& r) {
@@ -45,10 +48,8 @@ void RestoreBegins(std::vector<std::uint32_t>& begin) {
   begin[0] = 0;
 }
 
-}  // namespace
-
-void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
-                  ChunkBins& bins) {
+template <class Record>
+void BinRecords(const TileGrid& grid, const std::vector<Record>& triangles, ChunkBins& bins) {
   const int num_tiles = grid.num_tiles();
   bins.tiles_x = grid.tiles_x;
   bins.begin.assign(static_cast<std::size_t>(num_tiles) + 1, 0);
@@ -92,6 +93,18 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   }
   RestoreBegins(bins.begin);
   RestoreBegins(bins.row_begin);
+}
+
+}  // namespace
+
+void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
+                  ChunkBins& bins) {
+  BinRecords(grid, triangles, bins);
+}
+
+void BinTriangles(const TileGrid& grid, const std::vector<CompactTriangle>& triangles,
+                  ChunkBins& bins) {
+  BinRecords(grid, triangles, bins);
 }
 
 }  // namespace tessera::raster::detail

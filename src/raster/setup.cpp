@@ -270,6 +270,42 @@ void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
                      : 0.0;
 }
 
+CompactTriangle MakeCompact(const RasterTriangle& t) {
+  // Edge k runs from vertex k+1 to vertex k+2 (MakeTriangleEdges).
+  const Edge* from_vertex[3] = {&t.edges[2], &t.edges[0], &t.edges[1]};
+  CompactTriangle c;
+  for (int k = 0; k < 3; ++k) {
+    c.x[k] = static_cast<std::int32_t>(from_vertex[k]->x0);
+    c.y[k] = static_cast<std::int32_t>(from_vertex[k]->y0);
+  }
+  c.prim = t.prim;
+  c.z0 = t.fast.z0;
+  c.dz1 = t.fast.dz1;
+  c.dz2 = t.fast.dz2;
+  c.twice_area = t.fast.twice_area;
+  c.bound = t.fast.bound;
+  c.px_min = static_cast<std::uint16_t>(t.px_min);
+  c.px_max = static_cast<std::uint16_t>(t.px_max);
+  c.py_min = static_cast<std::uint16_t>(t.py_min);
+  c.py_max = static_cast<std::uint16_t>(t.py_max);
+  return c;
+}
+
+void CompactRecords(const SetupContext& context, std::size_t first, SetupBatch& batch) {
+  if (!context.compact) return;
+  std::vector<RasterTriangle>& full = batch.triangles;
+  std::size_t kept = first;
+  for (std::size_t i = first; i < full.size(); ++i) {
+    const RasterTriangle& t = full[i];
+    if (t.px_min > t.px_max || t.py_min > t.py_max) continue;
+    CompactTriangle& c = batch.compact.emplace_back(MakeCompact(t));
+    if (t.fast.finite) continue;
+    if (kept != i) full[kept] = t;
+    c.full = static_cast<std::uint32_t>(kept++);
+  }
+  full.resize(kept);
+}
+
 bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const FixedPoint& hi) {
   const int bits = context.subpixel_bits;
   for (std::size_t s = 0; s < context.sample_x.size(); ++s) {
@@ -290,7 +326,9 @@ void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
                     SetupBatch& batch) {
   std::array<ScreenVertex, 3> v;
   for (int k = 0; k < 3; ++k) v[k] = FromPosition(screen[slot[k]], UnitBary(k));
+  const std::size_t first = batch.triangles.size();
   CountFate(SetupPiece(context, v, prim, batch.triangles), batch.counts);
+  CompactRecords(context, first, batch);
 }
 
 void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch) {
@@ -357,8 +395,10 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
         v[k] = view.screen ? FromPosition(view.screen[slot[k]], UnitBary(k))
                            : ToScreen(context, {vertices.Position(slot[k]), UnitBary(k)});
       }
+      const std::size_t first = batch.triangles.size();
       CountFate(SetupPiece(context, v, static_cast<std::uint32_t>(t), batch.triangles),
                 batch.counts);
+      CompactRecords(context, first, batch);
       continue;
     }
     if (packet_setup) flush();
@@ -372,6 +412,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
     // Fan triangulation of the (convex) clipped polygon; every piece keeps
     // the original triangle's prim id and carries barycentrics.
     Fate fate = Fate::kNone;
+    const std::size_t first_record = batch.triangles.size();
     const std::size_t n = batch.polygon.size();
     const ScreenVertex first = ToScreen(context, batch.polygon[0]);
     ScreenVertex prev = ToScreen(context, batch.polygon[1]);
@@ -382,6 +423,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
       fate = std::max(fate, piece);
       prev = cur;
     }
+    CompactRecords(context, first_record, batch);
     CountFate(fate, batch.counts);
   }
   if (packet_setup) flush();

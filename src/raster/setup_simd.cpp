@@ -28,6 +28,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 using DI = hn::ScalableTag<std::int64_t>;
 using DD = hn::Rebind<double, DI>;
+using DF = hn::Rebind<float, DI>;
 using VI = hn::Vec<DI>;
 using VD = hn::Vec<DD>;
 using MI = hn::Mask<DI>;
@@ -60,6 +61,10 @@ struct Lanes {
       py_max[kMaxLanes];
   alignas(64) double x[kMaxLanes], y[kMaxLanes], d[kMaxLanes], ddx[kMaxLanes], ddy[kMaxLanes];
   alignas(64) double inv_w[3][kMaxLanes];
+  // The fast contract's terms (SetFastDepth), when the context asks for them.
+  alignas(64) float z0[kMaxLanes], dz1[kMaxLanes], dz2[kMaxLanes], twice_area[kMaxLanes];
+  alignas(64) double bound[kMaxLanes];
+  alignas(64) std::int64_t finite[kMaxLanes];
 };
 
 // Lanes [n, lanes) repeat lane n - 1, so that they compute something
@@ -120,6 +125,47 @@ void StoreEdge(VI from_x, VI from_y, VI to_x, VI to_y, int e, Lanes& out) {
   hn::Store(dx, di, out.dx[e]);
   hn::Store(dy, di, out.dy[e]);
   hn::Store(hn::IfThenZeroElse(top_left, hn::Set(di, -1)), di, out.bias[e]);
+}
+
+// SetFastDepth of setup.cpp per lane, operation by operation: the plane
+// (anchored at corner 0, gradient ddx, ddy) at the snapped corners in double,
+// rounded to fp32; the doubled area (`area2`, positive) to fp32 through
+// double; the finiteness test and the bound in the same order of operations.
+void StoreFastDepth(const SetupContext& context, const VI fx[3], const VI fy[3], const VD plane[5],
+                    VI area2, Lanes& out) {
+  const DD dd;
+  const DF df;
+  const VD unit = hn::Set(dd, 1.0 / FixedScale(context.subpixel_bits));
+  const VD x0 = plane[0], y0 = plane[1], d0 = plane[2], ddx = plane[3], ddy = plane[4];
+  VD z[3];
+  VD scale = hn::Zero(dd);
+  for (int k = 0; k < 3; ++k) {
+    const VD tx = hn::Mul(hn::Sub(hn::Mul(hn::ConvertTo(dd, fx[k]), unit), x0), ddx);
+    const VD ty = hn::Mul(hn::Sub(hn::Mul(hn::ConvertTo(dd, fy[k]), unit), y0), ddy);
+    z[k] = hn::Add(d0, hn::Add(tx, ty));
+    scale = hn::Max(scale, hn::Add(hn::Add(hn::Abs(d0), hn::Abs(tx)), hn::Abs(ty)));
+  }
+  const auto z0 = hn::DemoteTo(df, z[0]);
+  const auto dz1 = hn::Sub(hn::DemoteTo(df, z[1]), z0);
+  const auto dz2 = hn::Sub(hn::DemoteTo(df, z[2]), z0);
+  // Compared in double: the promotion is exact, so the test is the float one.
+  const VD largest = hn::Set(dd, 0x1p100);
+  const auto small_term = [&](hn::Vec<DF> v) {
+    return hn::Lt(hn::Abs(hn::PromoteTo(dd, v)), largest);
+  };
+  const hn::Mask<DD> finite = hn::And(small_term(z0), hn::And(small_term(dz1), small_term(dz2)));
+  const VD m = hn::Max(hn::Abs(z[0]), hn::Max(hn::Abs(z[1]), hn::Abs(z[2])));
+  const VD delta = hn::Max(hn::Abs(hn::Sub(z[1], z[0])), hn::Abs(hn::Sub(z[2], z[0])));
+  const VD first = hn::Add(hn::Mul(hn::Set(dd, 2.0), m), hn::Mul(hn::Set(dd, 7.0), delta));
+  const VD bound =
+      hn::Add(hn::Mul(hn::Mul(first, hn::Set(dd, 1.0 + 0x1p-10)), hn::Set(dd, 0x1p-24)),
+              hn::Mul(scale, hn::Set(dd, 0x1p-48)));
+  hn::Store(z0, df, out.z0);
+  hn::Store(dz1, df, out.dz1);
+  hn::Store(dz2, df, out.dz2);
+  hn::Store(hn::DemoteTo(df, hn::ConvertTo(dd, area2)), df, out.twice_area);
+  hn::Store(hn::IfThenElseZero(finite, bound), dd, out.bound);
+  hn::Store(hn::VecFromMask(DI(), hn::RebindMask(DI(), finite)), DI(), out.finite);
 }
 
 // SetupPiece's arithmetic for one vector of triangles; every lane's result
@@ -197,6 +243,10 @@ void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
   hn::Store(d[0], dd, out.d);
   hn::Store(ddx, dd, out.ddx);
   hn::Store(ddy, dd, out.ddy);
+  if (context.fast_depth) {
+    const VD plane[5] = {x[0], y[0], d[0], ddx, ddy};
+    StoreFastDepth(context, fx, fy, plane, hn::IfThenElse(negative, hn::Neg(area2), area2), out);
+  }
   for (int k = 0; k < 3; ++k) hn::Store(inv_w[k], dd, out.inv_w[k]);
   // Fates in SetupPiece's order of tests.
   VI fate = hn::IfThenElseZero(hn::Not(hn::RebindMask(di, plane_ok)), hn::Set(di, kLaneScalar));
@@ -230,7 +280,44 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, const SetupContext&
   t.bary[2][3 - second] = 1.0;
   t.prim = prim;
   t.front = l.front[j] != 0;
-  if (context.fast_depth) SetFastDepth(t, context.subpixel_bits);
+  if (context.fast_depth) {  // field by field: the record's padding stays zero, as SetFastDepth's
+    t.fast.z0 = l.z0[j];
+    t.fast.dz1 = l.dz1[j];
+    t.fast.dz2 = l.dz2[j];
+    t.fast.twice_area = l.twice_area[j];
+    t.fast.bound = l.bound[j];
+    t.fast.finite = l.finite[j] != 0;
+  }
+}
+
+// The compact record of lane j (CompactRecords of what AppendRecord would
+// append): written from the lanes when its fast terms are finite; else the
+// full record is appended and indexed. A box clamped away stores nothing.
+void AppendCompact(const Lanes& l, int j, std::uint32_t prim, const SetupContext& context,
+                   SetupBatch& batch) {
+  if (l.px_min[j] > l.px_max[j] || l.py_min[j] > l.py_max[j]) return;
+  if (!l.finite[j]) {
+    const std::size_t first = batch.triangles.size();
+    AppendRecord(l, j, prim, context, batch.triangles);
+    CompactRecords(context, first, batch);
+    return;
+  }
+  CompactTriangle& c = batch.compact.emplace_back();
+  // Vertex k is the start of edge k + 1 (MakeTriangleEdges).
+  for (int k = 0; k < 3; ++k) {
+    c.x[k] = static_cast<std::int32_t>(l.x0[(k + 2) % 3][j]);
+    c.y[k] = static_cast<std::int32_t>(l.y0[(k + 2) % 3][j]);
+  }
+  c.prim = prim;
+  c.z0 = l.z0[j];
+  c.dz1 = l.dz1[j];
+  c.dz2 = l.dz2[j];
+  c.twice_area = l.twice_area[j];
+  c.bound = l.bound[j];
+  c.px_min = static_cast<std::uint16_t>(l.px_min[j]);
+  c.px_max = static_cast<std::uint16_t>(l.px_max[j]);
+  c.py_min = static_cast<std::uint16_t>(l.py_min[j]);
+  c.py_max = static_cast<std::uint16_t>(l.py_max[j]);
 }
 
 void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
@@ -246,7 +333,11 @@ void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
       const std::uint32_t prim = packet.prim[first + j];
       switch (out.fate[j]) {
         case kLaneRasterized:
-          AppendRecord(out, j, prim, context, batch.triangles);
+          if (context.compact) {
+            AppendCompact(out, j, prim, context, batch);
+          } else {
+            AppendRecord(out, j, prim, context, batch.triangles);
+          }
           ++batch.counts.rasterized;
           break;
         case kLaneZeroArea:

@@ -437,10 +437,12 @@ void PrefetchRecord(const RasterTriangle& t, std::size_t bytes) {
   for (std::size_t b = 0; b < bytes; b += 64) hwy::Prefetch(p + b);
 }
 
-void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
-  const int x0 = std::max(t.px_min, input.x0), x1 = std::min(t.px_max, input.x1);
-  const int y0 = std::max(t.py_min, input.y0);
-  const int y1 = std::min({t.py_max, input.y1, y0 + kPrefetchRows - 1});
+// Either record type: both keep the pixel box in the same fields.
+template <class Record>
+void PrefetchDepth(const Record& t, const TileInput& input) {
+  const int x0 = std::max<int>(t.px_min, input.x0), x1 = std::min<int>(t.px_max, input.x1);
+  const int y0 = std::max<int>(t.py_min, input.y0);
+  const int y1 = std::min({static_cast<int>(t.py_max), input.y1, y0 + kPrefetchRows - 1});
   const VisibilityBuffer& vis = *input.visibility;
   for (int y = y0; y <= y1; ++y) {
     const float* row = vis.depth.data() + vis.Index(x0, y, 0);
@@ -449,23 +451,46 @@ void PrefetchDepth(const RasterTriangle& t, const TileInput& input) {
   }
 }
 
-// Replays triangles[index[0 .. n)] of one chunk against the tile.
+// The record of bin entry i: the chunk's own, or (compact records) the full
+// one a compact record indexes, or the compact one expanded into `scratch`.
+const RasterTriangle& Record(const ChunkView& chunk, std::uint32_t i, RasterTriangle& scratch) {
+  if (chunk.compact == nullptr) return chunk.triangles[i];
+  const CompactTriangle& c = chunk.compact[i];
+  if (c.full != kNoFullRecord) return chunk.triangles[c.full];
+  ExpandCompact(c, scratch);
+  return scratch;
+}
+
+// Replays the records of bin entries index[0 .. n) of one chunk against the tile.
 void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::size_t n,
                      const TileInput& input, EdgeScratch& scratch, TileCounts& counts) {
   const TileTables& tab = *input.tables;
   const std::size_t record_bytes =
       input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
+  RasterTriangle expanded;
   for (std::size_t k = 0; k < n; ++k) {
     // The set-up triangles of a pass (megabytes) and the tile's depth have
     // mostly left the cache when the tile runs: fetch the record's lines the
-    // stage reads (3 under fast, 4 under exact) 2·kPrefetchAhead entries
-    // ahead, and the depth under the box of the one kPrefetchAhead ahead
-    // (its record arrived by now).
+    // stage reads (one compact line; 3 full ones under fast, 4 under exact)
+    // 2·kPrefetchAhead entries ahead, and the depth under the box of the one
+    // kPrefetchAhead ahead (its record arrived by now).
     if (k + 2 * kPrefetchAhead < n) {
-      PrefetchRecord(chunk.triangles[index[k + 2 * kPrefetchAhead]], record_bytes);
+      const std::uint32_t ahead = index[k + 2 * kPrefetchAhead];
+      if (chunk.compact != nullptr) {
+        hwy::Prefetch(chunk.compact + ahead);
+      } else {
+        PrefetchRecord(chunk.triangles[ahead], record_bytes);
+      }
     }
-    if (k + kPrefetchAhead < n) PrefetchDepth(chunk.triangles[index[k + kPrefetchAhead]], input);
-    const RasterTriangle& t = chunk.triangles[index[k]];
+    if (k + kPrefetchAhead < n) {
+      const std::uint32_t ahead = index[k + kPrefetchAhead];
+      if (chunk.compact != nullptr) {
+        PrefetchDepth(chunk.compact[ahead], input);
+      } else {
+        PrefetchDepth(chunk.triangles[ahead], input);
+      }
+    }
+    const RasterTriangle& t = Record(chunk, index[k], expanded);
     const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
                         std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
     if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples <= kDirectSamples) {

@@ -8,6 +8,8 @@
 // visit, while they are in cache, and a last pass clears the tiles no
 // triangle touched, so the frame's buffer is written once; the frame's other
 // memory lives in a TiledWorkspace that a renderer keeps between frames.
+// Under the fast contract (and without the hierarchical depth test, which
+// reads the exact plane) setup stores one-line compact records.
 #include <algorithm>
 #include <exception>
 #include <memory>
@@ -90,7 +92,8 @@ std::size_t TiledWorkspace::bytes() const {
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
                   m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
   for (const ChunkState& c : m.states) {
-    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) + c.bins.bytes();
+    n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
+         c.batch.compact.capacity() * sizeof(CompactTriangle) + c.bins.bytes();
   }
   return n;
 }
@@ -163,6 +166,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
       const Chunk& c = f.memory->chunks[first + k];
       ChunkState& state = states[k];
       state.batch.triangles.clear();
+      state.batch.compact.clear();
       try {
         const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
                                  &f.where[c.instance], &f.mvp[c.instance]};
@@ -177,7 +181,12 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
   }
   ScopedTimer timer(stats, "raster.bin");
   tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
-    BinTriangles(f.grid, states[k].batch.triangles, states[k].bins);
+    const SetupBatch& batch = states[k].batch;
+    if (f.context.compact) {
+      BinTriangles(f.grid, batch.compact, states[k].bins);
+    } else {
+      BinTriangles(f.grid, batch.triangles, states[k].bins);
+    }
   });
 }
 
@@ -228,8 +237,10 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
   std::vector<ChunkView>& chunks = f.memory->views;  // the same views for every tile of the pass
   chunks.resize(count);
   for (std::size_t k = 0; k < count; ++k) {
-    chunks[k] = ChunkView{states[k].batch.triangles.data(), &states[k].bins,
-                          f.memory->chunks[first + k].instance};
+    const SetupBatch& batch = states[k].batch;
+    chunks[k] =
+        ChunkView{batch.triangles.data(), f.context.compact ? batch.compact.data() : nullptr,
+                  &states[k].bins, f.memory->chunks[first + k].instance};
   }
   std::vector<TileCounts>& tile_counts = f.memory->tile_counts;
   std::vector<std::uint8_t>& cleared = f.memory->cleared;
@@ -266,11 +277,12 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
 }
 
 // The end of the pass that starts at chunk `first`: the chunks whose set-up
-// records (one per triangle unless clipping fans it) fit kPassRecordBytes,
-// at least one.
-std::size_t PassEnd(const std::vector<Chunk>& chunks, std::size_t first) {
+// records (one per triangle unless clipping fans it, of either kind) fit
+// kPassRecordBytes, at least one.
+std::size_t PassEnd(const std::vector<Chunk>& chunks, std::size_t first, bool compact) {
+  const std::size_t per_record = compact ? sizeof(CompactTriangle) : sizeof(RasterTriangle);
   const auto record_bytes = [&](std::size_t k) {
-    return (chunks[k].end - chunks[k].begin) * sizeof(RasterTriangle);
+    return (chunks[k].end - chunks[k].begin) * per_record;
   };
   std::size_t bytes = record_bytes(first);
   std::size_t last = first + 1;
@@ -308,11 +320,16 @@ void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stat
   stats.Add("bins.refs", 0);  // reported even for an empty frame
   stats.Add("bins.large", 0);
   for (std::size_t first = 0; first < chunks.size();) {
-    const std::size_t count = PassEnd(chunks, first) - first;
+    const std::size_t count = PassEnd(chunks, first, f.context.compact) - first;
     while (states.size() < count) {
       // One piece per triangle unless clipping fans it: no regrowth (and no
       // copying of the pieces) in the common case.
-      states.emplace_back().batch.triangles.reserve(kChunkTriangles);
+      SetupBatch& batch = states.emplace_back().batch;
+      if (f.context.compact) {
+        batch.compact.reserve(kChunkTriangles);
+      } else {
+        batch.triangles.reserve(kChunkTriangles);
+      }
     }
     SetupPass(f, first, count, states, stats);
     for (std::size_t k = 0; k < count; ++k) {
@@ -384,6 +401,10 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   f.scene = &scene;
   f.options = &options;
   f.context = MakeSetupContext(scene, options, pattern);
+  // Compact records carry no depth plane, which the hierarchical depth
+  // test reads (NearestBlockDepth).
+  const bool hiz = (options.cull & kCullOcclusion) && options.depth_test;
+  f.context.compact = f.context.fast_depth && !hiz;
   ValidateTiledOptions(scene, options);
   f.sample_context = SampleContext{f.context.width,     f.context.subpixel_bits,
                                    options.depth,       &f.context.sample_x,

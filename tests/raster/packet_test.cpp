@@ -2,16 +2,18 @@
 // every SIMD target this CPU runs: record by record the same bytes
 // (memcmp) and the same counters, both on synthetic corners (coordinates
 // near the fixed-point limit, zero area, exactly collinear unsnapped
-// corners whose depth plane needs the snapped ones, non-finite gradients)
-// and through SetupTriangles on random scenes that mix packets with clipped
-// triangles, for every sub-pixel grid, depth format, sample count, cull set
-// and front face.
+// corners whose depth plane needs the snapped ones, non-finite gradients,
+// fast terms too large for fp32) and through SetupTriangles on random scenes
+// that mix packets with clipped triangles, for every sub-pixel grid, depth
+// format, sample count, cull set and front face; in both record kinds, the
+// compact records standing for the full ones.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cstring>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "raster/detail/frame.h"
@@ -32,6 +34,13 @@ void ExpectSameBatch(const detail::SetupBatch& scalar, const detail::SetupBatch&
         std::memcmp(&scalar.triangles[t], &packet.triangles[t], sizeof(detail::RasterTriangle)), 0)
         << what << ": record " << t << " (prim " << scalar.triangles[t].prim << ")";
   }
+  ASSERT_EQ(scalar.compact.size(), packet.compact.size()) << what;
+  if (!scalar.compact.empty()) {
+    ASSERT_EQ(std::memcmp(scalar.compact.data(), packet.compact.data(),
+                          scalar.compact.size() * sizeof(detail::CompactTriangle)),
+              0)
+        << what << ": compact records";
+  }
   const detail::SetupCounts& a = scalar.counts;
   const detail::SetupCounts& b = packet.counts;
   EXPECT_EQ(a.frustum, b.frustum) << what;
@@ -40,6 +49,34 @@ void ExpectSameBatch(const detail::SetupBatch& scalar, const detail::SetupBatch&
   EXPECT_EQ(a.small, b.small) << what;
   EXPECT_EQ(a.rasterized, b.rasterized) << what;
   EXPECT_EQ(a.clipped, b.clipped) << what;
+}
+
+// The compact records of a batch stand for its full records (set up without
+// SetupContext::compact): in order, one per record whose box is not clamped
+// away; expanded, the same edges, box, fast terms and prim; a record whose
+// fast terms are not finite kept whole, byte for byte.
+void ExpectCompactStandsFor(const detail::SetupBatch& full, const detail::SetupBatch& compact,
+                            const std::string& what) {
+  std::size_t next = 0;
+  for (const detail::RasterTriangle& t : full.triangles) {
+    if (t.px_min > t.px_max || t.py_min > t.py_max) continue;
+    ASSERT_LT(next, compact.compact.size()) << what;
+    const detail::CompactTriangle& c = compact.compact[next++];
+    if (!t.fast.finite) {
+      ASSERT_LT(c.full, compact.triangles.size()) << what;
+      EXPECT_EQ(std::memcmp(&compact.triangles[c.full], &t, sizeof t), 0) << what;
+      continue;
+    }
+    ASSERT_EQ(c.full, detail::kNoFullRecord) << what;
+    detail::RasterTriangle e{};  // zeroed padding, as setup's records have
+    detail::ExpandCompact(c, e);
+    EXPECT_EQ(std::memcmp(&e.edges, &t.edges, sizeof t.edges), 0) << what << " prim " << t.prim;
+    EXPECT_EQ(std::memcmp(&e.fast, &t.fast, sizeof t.fast), 0) << what << " prim " << t.prim;
+    EXPECT_EQ(std::tie(e.px_min, e.px_max, e.py_min, e.py_max, e.prim),
+              std::tie(t.px_min, t.px_max, t.py_min, t.py_max, t.prim))
+        << what;
+  }
+  EXPECT_EQ(next, compact.compact.size()) << what;
 }
 
 detail::ScreenPosition Corner(std::int64_t fx, std::int64_t fy, double x, double y, double d,
@@ -64,7 +101,7 @@ std::vector<detail::ScreenPosition> SyntheticCorners(std::mt19937_64& rng, int b
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<detail::ScreenPosition> out;
   for (int t = 0; t < n; ++t) {
-    const int kind = static_cast<int>(rng() % 9);
+    const int kind = static_cast<int>(rng() % 10);
     const double scale = kind == 0 ? 3.0 : kind == 1 ? 60.0 : 300.0;
     std::array<detail::ScreenPosition, 3> c;
     for (int k = 0; k < 3; ++k) {
@@ -99,6 +136,9 @@ std::vector<detail::ScreenPosition> SyntheticCorners(std::mt19937_64& rng, int b
         c[2].d = -rise;
         break;
       }
+      case 8:  // a plane fine in double whose fast terms pass 2^100 (no fast depth)
+        for (auto& p : c) p.d *= 1e35;
+        break;
       default:
         break;
     }
@@ -111,6 +151,7 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
   const std::vector<std::int64_t> targets = detail::AvailableTargets();
   ASSERT_FALSE(targets.empty());
   std::mt19937_64 rng(20261217);
+  std::size_t full_records = 0;  // compact records that need the whole record
   for (const int bits : {4, 8, 12, 16}) {
     for (const int samples : {1, 4, 16}) {
       for (const std::uint32_t cull : std::array<std::uint32_t, 4>{
@@ -134,30 +175,45 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
           }
           EXPECT_GT(scalar.counts.rasterized, 0);
           EXPECT_GT(scalar.counts.zero_area, 0);
-          for (const std::int64_t target : targets) {
-            context.target = target;
-            const detail::PacketSetup packet_setup = detail::PacketSetupFor(target);
-            detail::SetupBatch packet;
-            detail::TrianglePacket p;
+          for (const bool compact : {false, true}) {
+            context.compact = compact;
+            context.target = 0;
+            detail::SetupBatch reference;  // the scalar setup in this record kind
             for (int t = 0; t < n; ++t) {
-              for (int k = 0; k < 3; ++k) p.slot[k][p.size] = static_cast<std::uint32_t>(3 * t + k);
-              p.prim[p.size++] = static_cast<std::uint32_t>(t);
-              // Packets cut short at random, as clipped triangles cut them.
-              if (p.size == detail::kPacketTriangles || rng() % 9 == 0) {
-                packet_setup(context, screen.data(), p, packet);
-                EXPECT_EQ(p.size, 0);
-              }
+              const std::array<std::uint32_t, 3> slot{
+                  std::uint32_t(3 * t), std::uint32_t(3 * t + 1), std::uint32_t(3 * t + 2)};
+              detail::SetupUnclipped(context, screen.data(), slot, static_cast<std::uint32_t>(t),
+                                     reference);
             }
-            if (p.size > 0) packet_setup(context, screen.data(), p, packet);
-            ExpectSameBatch(scalar, packet,
-                            hwy::TargetName(target) + std::string(" bits ") + std::to_string(bits) +
-                                " samples " + std::to_string(samples) + " cull " +
-                                std::to_string(cull));
+            if (compact) ExpectCompactStandsFor(scalar, reference, "synthetic corners");
+            if (compact) full_records += reference.triangles.size();
+            for (const std::int64_t target : targets) {
+              context.target = target;
+              const detail::PacketSetup packet_setup = detail::PacketSetupFor(target);
+              detail::SetupBatch packet;
+              detail::TrianglePacket p;
+              for (int t = 0; t < n; ++t) {
+                for (int k = 0; k < 3; ++k)
+                  p.slot[k][p.size] = static_cast<std::uint32_t>(3 * t + k);
+                p.prim[p.size++] = static_cast<std::uint32_t>(t);
+                // Packets cut short at random, as clipped triangles cut them.
+                if (p.size == detail::kPacketTriangles || rng() % 9 == 0) {
+                  packet_setup(context, screen.data(), p, packet);
+                  EXPECT_EQ(p.size, 0);
+                }
+              }
+              if (p.size > 0) packet_setup(context, screen.data(), p, packet);
+              ExpectSameBatch(reference, packet,
+                              hwy::TargetName(target) + std::string(" bits ") +
+                                  std::to_string(bits) + " samples " + std::to_string(samples) +
+                                  " cull " + std::to_string(cull) + (compact ? " compact" : ""));
+            }
           }
         }
       }
     }
   }
+  EXPECT_GT(full_records, 0u);
 }
 
 // Random triangles in front of a 90-degree camera: pixel-sized to larger
@@ -209,14 +265,19 @@ TEST(RasterPacket, SetupTrianglesMatchesScalarOnRandomScenesOnEveryTarget) {
           }
           return batch;
         };
-        const detail::SetupBatch scalar = run(0);
-        EXPECT_GT(scalar.counts.clipped, 0);
-        EXPECT_GT(scalar.counts.rasterized, 0);
-        for (const std::int64_t target : targets) {
-          ExpectSameBatch(scalar, run(target),
-                          hwy::TargetName(target) + std::string(" bits ") + std::to_string(bits) +
-                              " depth " + std::string(ToString(depth)) + " samples " +
-                              std::to_string(samples));
+        const detail::SetupBatch full = run(0);
+        EXPECT_GT(full.counts.clipped, 0);
+        EXPECT_GT(full.counts.rasterized, 0);
+        for (const bool compact : {false, true}) {
+          context.compact = compact;
+          const detail::SetupBatch scalar = run(0);
+          const std::string what = std::string(" bits ") + std::to_string(bits) + " depth " +
+                                   std::string(ToString(depth)) + " samples " +
+                                   std::to_string(samples) + (compact ? " compact" : "");
+          if (compact) ExpectCompactStandsFor(full, scalar, "scalar" + what);
+          for (const std::int64_t target : targets) {
+            ExpectSameBatch(scalar, run(target), hwy::TargetName(target) + what);
+          }
         }
       }
     }

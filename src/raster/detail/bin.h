@@ -80,6 +80,9 @@ struct ChunkBins {
 /// Fills `bins` for `triangles` (a count pass, a prefix sum, a fill pass).
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins);
+/// The same for compact records (indices into them).
+void BinTriangles(const TileGrid& grid, const std::vector<CompactTriangle>& triangles,
+                  ChunkBins& bins);
 
 /// One tile's bin of one chunk in replay order: the two-way merge of the
 /// tile's references and the large entries of its row whose columns contain

@@ -89,6 +89,44 @@ inline constexpr std::size_t kExactRecordBytes =
 static_assert(kFastRecordBytes <= 3 * 64 && kExactRecordBytes <= 4 * 64,
               "the z-buffer reads three lines of a record under fast, four under exact");
 
+/// The record the z-buffer's tile stage reads under the fast contract: one
+/// 64-byte line where a RasterTriangle takes five. It keeps the snapped
+/// vertices in positive order (|c| < 2^30, fixed.h), from which the tile
+/// stage rebuilds the edges exactly (ExpandCompact), the pixel box (never
+/// empty: a triangle whose box is clamped away is not stored; the viewport
+/// is at most 65536 pixels a side), the fast terms and the prim id. A
+/// triangle whose fast terms are not finite needs the exact plane, so its
+/// RasterTriangle stays in the chunk's records and `full` indexes it.
+inline constexpr std::uint32_t kNoFullRecord = 0xFFFFFFFFu;
+struct alignas(64) CompactTriangle {
+  std::int32_t x[3] = {}, y[3] = {};
+  std::uint32_t prim = 0;
+  std::uint32_t full = kNoFullRecord;
+  float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f, twice_area = 1.0f;
+  double bound = 0.0;
+  std::uint16_t px_min = 0, px_max = 0, py_min = 0, py_max = 0;
+};
+static_assert(sizeof(CompactTriangle) == 64, "a compact record is one cache line");
+
+/// The record a compact one stands for, as far as the z-buffer's tile stage
+/// reads it (edges, box, fast terms, prim): equal to the RasterTriangle setup
+/// made in those fields. The plane, barycentrics and facing are not set.
+inline void ExpandCompact(const CompactTriangle& c, RasterTriangle& t) {
+  t.edges = MakeTriangleEdges(
+      {FixedPoint{c.x[0], c.y[0]}, FixedPoint{c.x[1], c.y[1]}, FixedPoint{c.x[2], c.y[2]}});
+  t.px_min = c.px_min;
+  t.px_max = c.px_max;
+  t.py_min = c.py_min;
+  t.py_max = c.py_max;
+  t.fast.z0 = c.z0;
+  t.fast.dz1 = c.dz1;
+  t.fast.dz2 = c.dz2;
+  t.fast.twice_area = c.twice_area;
+  t.fast.bound = c.bound;
+  t.fast.finite = true;
+  t.prim = c.prim;
+}
+
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
 /// and t.depth. Every setup path calls it last (when the context asks for
 /// the fast terms), so records stay equal.
@@ -99,6 +137,10 @@ void SetFastDepth(RasterTriangle& t, int subpixel_bits);
 inline bool UsesFastDepth(const RasterTriangle& t, Precision precision) {
   return precision == Precision::kFast && t.fast.finite;
 }
+
+/// The compact record of a set-up triangle whose box is not clamped away
+/// (`full` left at kNoFullRecord).
+CompactTriangle MakeCompact(const RasterTriangle& t);
 
 /// Per-frame constants of setup.
 struct SetupContext {
@@ -116,6 +158,10 @@ struct SetupContext {
   /// Whether setup fills each record's fast-contract terms (RasterTriangle::
   /// fast): only a z-buffer frame under the fast contract reads them.
   bool fast_depth = true;
+  /// Whether setup stores CompactTriangles (SetupBatch::compact) instead of
+  /// RasterTriangles: the tiled z-buffer under the fast contract, whose tile
+  /// stage reads nothing else (implies fast_depth).
+  bool compact = false;
 };
 
 /// Triangle counters by fate. Each input triangle gets exactly one of
@@ -159,7 +205,10 @@ inline constexpr std::size_t kWindowSlotsPerCorner = 2;
 
 /// Output of setting up a batch of triangles, with reusable scratch storage.
 struct SetupBatch {
+  /// The records, or with SetupContext::compact the full records that the
+  /// compact ones point to (CompactTriangle::full).
   std::vector<RasterTriangle> triangles;
+  std::vector<CompactTriangle> compact;  ///< with SetupContext::compact
   SetupCounts counts;
   std::vector<geometry::ClipVertex> polygon, scratch;
   VertexWindow window;
@@ -209,11 +258,19 @@ void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch);
 
+/// With context.compact: turns the records batch.triangles[first ..] into
+/// compact ones, in order. A record with finite fast terms leaves the full
+/// records; one without stays (moved down to close the gaps) and its compact
+/// record indexes it; one whose box is clamped away is dropped (no tile
+/// would replay it). Without context.compact it does nothing.
+void CompactRecords(const SetupContext& context, std::size_t first, SetupBatch& batch);
+
 /// Appends the set-up pieces of the source's triangles, in submission order,
 /// to batch.triangles and counts every triangle's fate. Throws Error for an
 /// index out of range or a triangle using a non-finite vertex. With
 /// context.target set (and the batch's own vertex window), triangles that
-/// need no clipping take packet setup: the same records and counts.
+/// need no clipping take packet setup: the same records and counts. With
+/// context.compact the records are compact ones (CompactRecords).
 void SetupTriangles(const SetupContext& context, const SetupSource& source, SetupBatch& batch);
 
 /// Whether the closed fixed-point box [x_min, x_max] × [y_min, y_max]

@@ -22,8 +22,11 @@ inline constexpr int kBlockPx = 8;
 /// triangles and its bins (tile t replays triangles[i] for the indices i of
 /// TileBinReader(*bins, t), in order). The same views serve every tile of
 /// the pass, so a tile builds no triangle list of its own.
+/// With compact records (SetupContext::compact) the indices refer to
+/// `compact` and `triangles` holds the full records they point to.
 struct ChunkView {
   const RasterTriangle* triangles = nullptr;
+  const CompactTriangle* compact = nullptr;
   const ChunkBins* bins = nullptr;
   std::uint32_t mesh_id = 0;
 };
