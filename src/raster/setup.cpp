@@ -60,9 +60,6 @@ glm::dvec3 UnitBary(int k) {
   return bary;
 }
 
-// Outcode bits that send a triangle through the clipper (or to an error).
-constexpr std::uint16_t kOutNeedsClip = kOutNearFarMask | kOutGuardMask | kOutNonFinite;
-
 // Where corner k of triangle t lives in the arrays setup reads.
 struct VertexView {
   const ClipSpaceVertices* clip = nullptr;
@@ -84,20 +81,22 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
   const std::size_t num_vertices = mesh.num_vertices();
   const std::uint32_t* ids = mesh.indices.data() + 3 * source.begin;
   const std::size_t corners = 3 * (source.end - source.begin);
-  std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
-  for (std::size_t j = 0; j < corners; ++j) {
-    if (ids[j] >= num_vertices) continue;  // reported by the triangle loop
-    lo = std::min(lo, ids[j]);
-    hi = std::max(hi, ids[j]);
-  }
+  // Ids out of range are left out (the triangle loop reports them).
+  std::uint32_t lo = 0, hi = 0;
+  IndexRange(context.target, ids, corners, num_vertices, lo, hi);
   const std::size_t span = lo <= hi ? std::size_t{hi} - lo + 1 : 0;
   window.per_corner = span > kWindowSlotsPerCorner * corners;
   window.base = lo <= hi ? lo : 0;
   const std::size_t slots = window.per_corner ? corners : span;
   ResizeClipSpaceVertices(slots, window.clip);
-  window.used.assign(slots, 0);
-  for (std::size_t j = 0; j < corners; ++j) {
-    if (ids[j] < num_vertices) window.used[window.per_corner ? j : ids[j] - window.base] = 1;
+  // Only the scalar code reads which slots are used: a SIMD target
+  // transforms and projects every slot.
+  window.used.clear();
+  if (context.target == 0) {
+    window.used.assign(slots, 0);
+    for (std::size_t j = 0; j < corners; ++j) {
+      if (ids[j] < num_vertices) window.used[window.per_corner ? j : ids[j] - window.base] = 1;
+    }
   }
   if (window.per_corner) {
     TransformVertexList(context.target, mesh, *source.mvp, context.planes, ids, corners,
@@ -352,7 +351,19 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
   const auto flush = [&] {
     if (packet.size > 0) packet_setup(context, view.screen, packet, batch);
   };
+  const PacketCollect collect = packet_setup ? PacketCollectFor(context.target) : nullptr;
+  PacketSource packet_source;
+  if (collect) {
+    packet_source = PacketSource{indices.data(), view.num_vertices, vertices.outcode.data(),
+                                 view.screen,    view.base,         view.begin,
+                                 view.per_corner};
+  }
   for (std::size_t t = source.begin; t < source.end; ++t) {
+    // Runs of triangles that need no clipping go through packet collection;
+    // the loop below takes the triangle it stops at, and the short tail.
+    if (collect && (t = collect(context, packet_source, t, source.end, packet, batch)) == source.end) {
+      break;
+    }
     std::array<std::uint32_t, 3> id{indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
     std::array<std::size_t, 3> slot{};
     std::uint16_t all_out = 0xFFFF;

@@ -361,6 +361,94 @@ void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
   packet.size = 0;
 }
 
+// SetupTriangles' loop per vector of triangles (PacketCollect in setup.h):
+// ids deinterleaved, slots, outcodes gathered; a lane the loop must take
+// itself ends the run there, after the lanes before it are counted or
+// packed in order.
+std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& source,
+                              std::size_t t, std::size_t end, TrianglePacket& packet,
+                              SetupBatch& batch) {
+  using DU = hn::Rebind<std::uint32_t, DI>;
+  using DS = hn::Rebind<std::int32_t, DI>;
+  const DU du;
+  const DS ds;
+  const std::size_t lanes = hn::Lanes(du);
+  const auto num_vertices = hn::Set(du, static_cast<std::uint32_t>(source.num_vertices));
+  const auto base = hn::Set(du, static_cast<std::uint32_t>(source.base));
+  const auto zero = hn::Zero(du);
+  const auto* codes = reinterpret_cast<const std::int32_t*>(source.outcode);
+  const bool cull_frustum = (context.cull & kCullFrustum) != 0;
+  // Ids at or above num_vertices (or above 2^32 - 1 vertices: none) stop the run.
+  const bool ids_fit = source.num_vertices <= 0xFFFFFFFFu;
+  while (ids_fit && t + lanes <= end) {
+    hn::Vec<DU> id[3];
+    hn::LoadInterleaved3(du, source.indices + 3 * t, id[0], id[1], id[2]);
+    auto bad = hn::Not(hn::Lt(id[0], num_vertices));
+    bad = hn::Or(bad, hn::Not(hn::Lt(id[1], num_vertices)));
+    bad = hn::Or(bad, hn::Not(hn::Lt(id[2], num_vertices)));
+    if (!hn::AllFalse(du, bad)) return t;  // the loop reports it (or takes the ones before)
+    hn::Vec<DU> slot[3];
+    const auto corner0 =
+        hn::Mul(hn::Add(hn::Iota(du, 0), hn::Set(du, static_cast<std::uint32_t>(t - source.begin))),
+                hn::Set(du, 3u));
+    for (int k = 0; k < 3; ++k) {
+      slot[k] = source.per_corner ? hn::Add(corner0, hn::Set(du, static_cast<std::uint32_t>(k)))
+                                  : hn::Sub(id[k], base);
+    }
+    auto all_out = hn::Set(du, 0xFFFFu), any_out = zero;
+    for (int k = 0; k < 3; ++k) {
+      const auto code = hn::BitCast(du, hn::GatherIndex(ds, codes, hn::BitCast(ds, slot[k])));
+      all_out = hn::And(all_out, code);
+      any_out = hn::Or(any_out, code);
+    }
+    const auto culled = cull_frustum ? hn::Ne(hn::And(all_out, hn::Set(du, kOutFrustumMask)), zero)
+                                     : hn::FirstN(du, 0);
+    const auto non_finite = hn::Ne(hn::And(any_out, hn::Set(du, kOutNonFinite)), zero);
+    const auto clip = hn::AndNot(culled, hn::Ne(hn::And(any_out, hn::Set(du, kOutNeedsClip)), zero));
+    const auto stop = hn::Or(non_finite, clip);
+    const intptr_t first_stop = hn::FindFirstTrue(du, stop);
+    const std::size_t n = first_stop < 0 ? lanes : static_cast<std::size_t>(first_stop);
+    const auto taken = hn::FirstN(du, n);
+    batch.counts.frustum += static_cast<std::int64_t>(hn::CountTrue(du, hn::And(culled, taken)));
+    const auto keep = hn::AndNot(culled, taken);
+    const auto prim = hn::Add(hn::Iota(du, 0), hn::Set(du, static_cast<std::uint32_t>(t)));
+    const int at = packet.size;
+    for (int k = 0; k < 3; ++k) hn::CompressStore(slot[k], keep, du, packet.slot[k].data() + at);
+    packet.size += static_cast<int>(hn::CompressStore(prim, keep, du, packet.prim.data() + at));
+    if (packet.size >= kPacketTriangles) SetupPacketSimd(context, source.screen, packet, batch);
+    t += n;
+    if (n < lanes) return t;
+  }
+  return t;
+}
+
+// The smallest and largest of ids[0 .. n) below num_vertices (lo > hi when
+// there is none), a full vector of ids at a time.
+void IndexRangeSimd(const std::uint32_t* ids, std::size_t n, std::uint32_t num_vertices,
+                    std::uint32_t* lo_out, std::uint32_t* hi_out) {
+  const hn::ScalableTag<std::uint32_t> du;
+  const std::size_t lanes = hn::Lanes(du);
+  const auto limit = hn::Set(du, num_vertices);
+  const auto none = hn::Set(du, 0xFFFFFFFFu);
+  auto lo = none, hi = hn::Zero(du);
+  std::size_t j = 0;
+  for (; j + lanes <= n; j += lanes) {
+    const auto id = hn::LoadU(du, ids + j);
+    const auto valid = hn::Lt(id, limit);
+    lo = hn::Min(lo, hn::IfThenElse(valid, id, none));
+    hi = hn::Max(hi, hn::IfThenElseZero(valid, id));
+  }
+  std::uint32_t lo_scalar = hn::GetLane(hn::MinOfLanes(du, lo));
+  std::uint32_t hi_scalar = hn::GetLane(hn::MaxOfLanes(du, hi));
+  for (; j < n; ++j) {
+    if (ids[j] >= num_vertices) continue;
+    lo_scalar = std::min(lo_scalar, ids[j]);
+    hi_scalar = std::max(hi_scalar, ids[j]);
+  }
+  *lo_out = lo_scalar;
+  *hi_out = hi_scalar;
+}
+
 std::int64_t PacketCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -371,17 +459,48 @@ HWY_AFTER_NAMESPACE();
 namespace tessera::raster::detail {
 
 HWY_EXPORT(SetupPacketSimd);
+HWY_EXPORT(CollectPacketSimd);
+HWY_EXPORT(IndexRangeSimd);
 HWY_EXPORT(PacketCompiledTarget);
 
-PacketSetup PacketSetupFor(std::int64_t target) {
+namespace {
+
+// The table slot of `target`, checked to hold the code compiled for it.
+std::size_t PacketTableIndex(std::int64_t target) {
   const std::size_t index = TableIndex(target);
-  // The slot must hold the code compiled for that target (checked, not assumed).
   if (HWY_DISPATCH_TABLE(PacketCompiledTarget)[index] == nullptr ||
       HWY_DISPATCH_TABLE(PacketCompiledTarget)[index]() != target) {
     Fail("setup",
          std::string("the packet setup has no code for target ") + hwy::TargetName(target));
   }
-  return HWY_DISPATCH_TABLE(SetupPacketSimd)[index];
+  return index;
+}
+
+}  // namespace
+
+PacketSetup PacketSetupFor(std::int64_t target) {
+  return HWY_DISPATCH_TABLE(SetupPacketSimd)[PacketTableIndex(target)];
+}
+
+PacketCollect PacketCollectFor(std::int64_t target) {
+  return HWY_DISPATCH_TABLE(CollectPacketSimd)[PacketTableIndex(target)];
+}
+
+void IndexRange(std::int64_t target, const std::uint32_t* ids, std::size_t n,
+                std::size_t num_vertices, std::uint32_t& lo, std::uint32_t& hi) {
+  // Every uint32 id is below a count of 2^32 or more vertices.
+  const auto limit = static_cast<std::uint32_t>(std::min<std::size_t>(num_vertices, 0xFFFFFFFFu));
+  if (target != 0 && num_vertices <= 0xFFFFFFFFu) {
+    HWY_DISPATCH_TABLE(IndexRangeSimd)[PacketTableIndex(target)](ids, n, limit, &lo, &hi);
+    return;
+  }
+  lo = 0xFFFFFFFFu;
+  hi = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (ids[j] >= num_vertices) continue;
+    lo = std::min(lo, ids[j]);
+    hi = std::max(hi, ids[j]);
+  }
 }
 
 }  // namespace tessera::raster::detail

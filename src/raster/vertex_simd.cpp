@@ -42,7 +42,7 @@ struct LaneBlock {
   double* out_y;
   double* out_z;
   double* out_w;
-  std::uint16_t* out_code;
+  std::uint32_t* out_code;
 };
 
 // clip = mvp · (x, y, z, 1) per lane, each row ((m0·x + m1·y) + (m2·z + m3)),
@@ -84,7 +84,7 @@ void TransformBlock(const glm::dmat4& mvp, const FramePlanes& planes, const Lane
   HWY_ALIGN std::int64_t codes[kMaxLanes];
   hn::Store(code, di, codes);
   for (std::size_t l = 0; l < hn::Lanes(d); ++l) {
-    b.out_code[l] = static_cast<std::uint16_t>(codes[l]);
+    b.out_code[l] = static_cast<std::uint32_t>(codes[l]);
   }
 }
 
@@ -92,7 +92,7 @@ void TransformBlock(const glm::dmat4& mvp, const FramePlanes& planes, const Lane
 struct StackBlock {
   HWY_ALIGN float x[kMaxLanes] = {}, y[kMaxLanes] = {}, z[kMaxLanes] = {};
   HWY_ALIGN double out_x[kMaxLanes], out_y[kMaxLanes], out_z[kMaxLanes], out_w[kMaxLanes];
-  std::uint16_t out_code[kMaxLanes];
+  std::uint32_t out_code[kMaxLanes];
 
   LaneBlock Lanes() { return LaneBlock{x, y, z, out_x, out_y, out_z, out_w, out_code}; }
   // The first n lanes' results into slots [slot, slot + n) of `out`.

@@ -9,6 +9,7 @@
 // compact records standing for the full ones.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <random>
@@ -235,6 +236,47 @@ scene::Mesh RandomScene(std::mt19937_64& rng, int n) {
   return m;
 }
 
+// The same triangles with their vertices stored in a random order.
+scene::Mesh ShuffleVertices(const scene::Mesh& m, std::mt19937_64& rng) {
+  std::vector<std::uint32_t> order(m.x.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  scene::Mesh out = m;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    out.x[order[i]] = m.x[i];
+    out.y[order[i]] = m.y[i];
+    out.z[order[i]] = m.z[i];
+  }
+  for (std::uint32_t& id : out.indices) id = order[id];
+  return out;
+}
+
+TEST(RasterPacket, IndexRangeMatchesTheScalarLoopOnEveryTarget) {
+  std::mt19937_64 rng(77);
+  for (const std::size_t n : {0, 1, 7, 16, 33, 1000}) {
+    for (const std::size_t num_vertices : {1, 50, 5000}) {
+      std::vector<std::uint32_t> ids(n);
+      for (std::uint32_t& id : ids) {
+        // Mostly valid, some just past the end, some far out of range.
+        const int kind = static_cast<int>(rng() % 8);
+        id = kind == 0   ? static_cast<std::uint32_t>(num_vertices + rng() % 3)
+             : kind == 1 ? 0xFFFFFFFFu - static_cast<std::uint32_t>(rng() % 3)
+                         : static_cast<std::uint32_t>(rng() % num_vertices);
+      }
+      std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
+      for (const std::uint32_t id : ids) {
+        if (id < num_vertices) lo = std::min(lo, id), hi = std::max(hi, id);
+      }
+      for (const std::int64_t target : detail::AvailableTargets()) {
+        std::uint32_t got_lo = 1, got_hi = 1;
+        detail::IndexRange(target, ids.data(), n, num_vertices, got_lo, got_hi);
+        EXPECT_EQ(got_lo, lo) << hwy::TargetName(target) << " n " << n;
+        EXPECT_EQ(got_hi, hi) << hwy::TargetName(target) << " n " << n;
+      }
+    }
+  }
+}
+
 TEST(RasterPacket, SetupTrianglesMatchesScalarOnRandomScenesOnEveryTarget) {
   const std::vector<std::int64_t> targets = detail::AvailableTargets();
   std::mt19937_64 rng(1217);
@@ -247,7 +289,10 @@ TEST(RasterPacket, SetupTrianglesMatchesScalarOnRandomScenesOnEveryTarget) {
             std::array<std::uint32_t, 4>{kCullNone, kCullFrustum, kCullFrustum | kCullBackface,
                                          kCullFrustum | kCullBackface | kCullSmall}[rng() % 4];
         scene::Scene s = testing::MakeScene(320, 180, Camera90());
-        const scene::Mesh mesh = RandomScene(rng, 700);
+        // Every other case with its vertices shuffled: batches then read a
+        // slot per corner instead of an index window.
+        const scene::Mesh mesh = samples == 4 ? ShuffleVertices(RandomScene(rng, 700), rng)
+                                              : RandomScene(rng, 700);
         RenderOptions options;
         options.subpixel_bits = bits;
         options.depth = depth;

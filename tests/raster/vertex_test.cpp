@@ -189,7 +189,7 @@ TEST(RasterVertex, SimdWindowEqualsScalarOnEveryTarget) {
           const std::size_t end = mesh.num_vertices() - begin / 2;
           ClipSpaceVertices range;
           detail::ResizeClipSpaceVertices(mesh.num_vertices(), range);
-          std::fill(range.outcode.begin(), range.outcode.end(), std::uint16_t{0xFFFF});
+          std::fill(range.outcode.begin(), range.outcode.end(), std::uint32_t{0xFFFF});
           detail::TransformVertexRange(target, mesh, mvp, planes, begin, end, range);
           for (std::size_t j = 0; j < mesh.num_vertices(); ++j) {
             if (j >= begin && j < end) {

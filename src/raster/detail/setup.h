@@ -231,11 +231,14 @@ struct SetupSource {
 /// cached), collected in submission order for packet setup: entry i has
 /// prim id prim[i] and corner k at screen[slot[k][i]]. A multiple of every
 /// target's int64 lane count (2 to 8), so that only a packet cut short by a
-/// clipped triangle or the end of the batch has a partial vector.
+/// clipped triangle or the end of the batch has a partial vector. The
+/// arrays hold a vector more: packet collection stores whole vectors and
+/// flushes once kPacketTriangles are reached.
 inline constexpr int kPacketTriangles = 32;
+inline constexpr int kPacketCapacity = kPacketTriangles + 8;
 struct TrianglePacket {
-  std::array<std::array<std::uint32_t, kPacketTriangles>, 3> slot;
-  std::array<std::uint32_t, kPacketTriangles> prim;
+  std::array<std::array<std::uint32_t, kPacketCapacity>, 3> slot;
+  std::array<std::uint32_t, kPacketCapacity> prim;
   int size = 0;
 };
 
@@ -250,6 +253,38 @@ using PacketSetup = void (*)(const SetupContext& context, const ScreenPosition* 
 /// The packet setup compiled for a Highway target bit (one AvailableTargets
 /// of detail/simd.h names).
 PacketSetup PacketSetupFor(std::int64_t target);
+
+/// Where SetupTriangles' loop reads a batch's corners: the mesh's index
+/// buffer, and per slot of the batch's vertex window its outcode and cached
+/// screen position; slot = index - base, or 3 · (t - begin) + k with a slot
+/// per corner.
+struct PacketSource {
+  const std::uint32_t* indices = nullptr;
+  std::size_t num_vertices = 0;
+  const std::uint32_t* outcode = nullptr;
+  const ScreenPosition* screen = nullptr;
+  std::size_t base = 0, begin = 0;
+  bool per_corner = false;
+};
+
+/// Packet collection (setup_simd.cpp): SetupTriangles' loop N triangles per
+/// vector from triangle t on: frustum-culled triangles are counted, the
+/// others join the packet (set up whenever it reaches kPacketTriangles),
+/// exactly as the loop does one by one; it stops at the first triangle the
+/// loop must take itself (a corner index out of range, a non-finite vertex,
+/// a clip) and when fewer than a vector of triangles remain before `end`.
+/// Returns the first triangle it did not take.
+using PacketCollect = std::size_t (*)(const SetupContext& context, const PacketSource& source,
+                                      std::size_t t, std::size_t end, TrianglePacket& packet,
+                                      SetupBatch& batch);
+
+PacketCollect PacketCollectFor(std::int64_t target);
+
+/// The smallest (lo) and largest (hi) of ids[0 .. n) that are below
+/// num_vertices, lo > hi when none is: by the SIMD code of a Highway target,
+/// or the scalar loop for target 0 (the same result).
+void IndexRange(std::int64_t target, const std::uint32_t* ids, std::size_t n,
+                std::size_t num_vertices, std::uint32_t& lo, std::uint32_t& hi);
 
 /// The scalar setup of one triangle that needs no clipping, from its
 /// corners' cached screen positions: appends its record (if it reaches the

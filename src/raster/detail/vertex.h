@@ -37,6 +37,9 @@ enum Outcode : std::uint16_t {
   kOutGuardMask = 0x3C0,
 };
 
+/// Outcode bits that send a triangle through the clipper (or to an error).
+inline constexpr std::uint32_t kOutNeedsClip = kOutNearFarMask | kOutGuardMask | kOutNonFinite;
+
 /// Indices into FramePlanes::planes (plane i sets outcode bit 1 << i).
 inline constexpr int kPlaneNear = 4;
 inline constexpr int kPlaneFar = 5;
@@ -66,7 +69,8 @@ std::uint16_t ComputeOutcode(const FramePlanes& planes, const glm::dvec4& clip);
 /// SIMD vertex stage can fill lanes of each axis.
 struct ClipSpaceVertices {
   std::vector<double> x, y, z, w;
-  std::vector<std::uint16_t> outcode;
+  /// 32-bit, so that setup's packet collection gathers them in vectors.
+  std::vector<std::uint32_t> outcode;
 
   glm::dvec4 Position(std::size_t i) const { return glm::dvec4(x[i], y[i], z[i], w[i]); }
 };
