@@ -63,7 +63,7 @@ glm::dvec3 UnitBary(int k) {
 // Where corner k of triangle t lives in the arrays setup reads.
 struct VertexView {
   const ClipSpaceVertices* clip = nullptr;
-  const ScreenPosition* screen = nullptr;  // null: project per corner
+  const ScreenCorners* screen = nullptr;  // null: project per corner
   std::size_t num_vertices = 0;            // of the mesh, for the range check
   std::size_t base = 0, begin = 0;
   bool per_corner = false;
@@ -105,20 +105,20 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
     TransformVertexWindow(context.target, mesh, *source.mvp, context.planes, window.base, span,
                           window.used.data(), window.clip);
   }
-  window.screen.resize(slots);
   const ClipSpaceVertices& c = window.clip;
   if (context.target != 0) {  // the SIMD kernel projects every slot, the same bits
     ProjectVerticesSimd(context.target, {context.width, context.height, context.subpixel_bits}, c,
-                        window.screen.data());
+                        window.screen);
   } else {
+    window.screen.Resize(slots);
     for (std::size_t j = 0; j < slots; ++j) {
       if (!window.used[j] || (c.outcode[j] & kOutNeedsClip)) continue;  // never read
-      window.screen[j] = Project(context, c.Position(j));
+      window.screen.Set(j, Project(context, c.Position(j)));
     }
   }
   VertexView view;
   view.clip = &window.clip;
-  view.screen = window.screen.data();
+  view.screen = &window.screen;
   view.num_vertices = num_vertices;
   view.base = window.base;
   view.begin = source.begin;
@@ -320,11 +320,11 @@ bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const 
   return false;
 }
 
-void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
+void SetupUnclipped(const SetupContext& context, const ScreenCorners& screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch) {
   std::array<ScreenVertex, 3> v;
-  for (int k = 0; k < 3; ++k) v[k] = FromPosition(screen[slot[k]], UnitBary(k));
+  for (int k = 0; k < 3; ++k) v[k] = FromPosition(screen.At(slot[k]), UnitBary(k));
   const std::size_t first = batch.triangles.size();
   CountFate(SetupPiece(context, v, prim, batch.triangles), batch.counts);
   CompactRecords(context, first, batch);
@@ -349,7 +349,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
           : nullptr;
   TrianglePacket packet;
   const auto flush = [&] {
-    if (packet.size > 0) packet_setup(context, view.screen, packet, batch);
+    if (packet.size > 0) packet_setup(context, *view.screen, packet, batch);
   };
   const PacketCollect collect = packet_setup ? PacketCollectFor(context.target) : nullptr;
   PacketSource packet_source;
@@ -403,7 +403,7 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
       // Unclipped: the polygon would be the triangle itself, one fan piece.
       std::array<ScreenVertex, 3> v;
       for (int k = 0; k < 3; ++k) {
-        v[k] = view.screen ? FromPosition(view.screen[slot[k]], UnitBary(k))
+        v[k] = view.screen ? FromPosition(view.screen->At(slot[k]), UnitBary(k))
                            : ToScreen(context, {vertices.Position(slot[k]), UnitBary(k)});
       }
       const std::size_t first = batch.triangles.size();

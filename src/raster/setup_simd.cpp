@@ -38,13 +38,6 @@ using MI = hn::Mask<DI>;
 constexpr int kMaxLanes = 8;
 static_assert(kPacketTriangles % kMaxLanes == 0, "packets are whole vectors on every target");
 
-// One vector's worth of triangles, SoA: corner k of lane j. Filled from
-// the AoS screen positions by scalar copies (a lane reads 3 x 48 bytes).
-struct Corners {
-  alignas(64) std::int64_t fx[3][kMaxLanes], fy[3][kMaxLanes];
-  alignas(64) double x[3][kMaxLanes], y[3][kMaxLanes], d[3][kMaxLanes], inv_w[3][kMaxLanes];
-};
-
 // What a lane produced, stored from the vectors for the records.
 enum LaneFate : std::int64_t {
   kLaneRasterized = 0,
@@ -67,22 +60,35 @@ struct Lanes {
   alignas(64) std::int64_t finite[kMaxLanes];
 };
 
-// Lanes [n, lanes) repeat lane n - 1, so that they compute something
-// harmless; their results are never read.
-void Gather(const ScreenPosition* screen, const TrianglePacket& packet, int first, int n, int lanes,
-            Corners& c) {
-  for (int j = 0; j < lanes; ++j) {
-    const int i = first + std::min(j, n - 1);
-    for (int k = 0; k < 3; ++k) {
-      const ScreenPosition& p = screen[packet.slot[k][i]];
-      c.fx[k][j] = p.fixed.x;
-      c.fy[k][j] = p.fixed.y;
-      c.x[k][j] = p.x;
-      c.y[k][j] = p.y;
-      c.d[k][j] = p.d;
-      c.inv_w[k][j] = p.inv_w;
-    }
+// Corner k of packet entries [first, first + n) in the lanes, gathered from
+// the SoA screen positions; lanes [n, lanes) repeat entry first + n - 1, so
+// that they compute something harmless (their results are never read).
+// 1/w only when the records keep it (not compact ones).
+struct CornerLanes {
+  VI fx[3], fy[3];
+  VD x[3], y[3], d[3], inv_w[3];
+};
+
+CornerLanes GatherCorners(const SetupContext& context, const ScreenCorners& screen,
+                          const TrianglePacket& packet, int first, int n) {
+  const DI di;
+  const DD dd;
+  const hn::Rebind<std::uint32_t, DI> du;
+  const hn::Rebind<std::uint64_t, DI> du64;
+  const auto valid = hn::FirstN(di, static_cast<std::size_t>(n));
+  CornerLanes c;
+  for (int k = 0; k < 3; ++k) {
+    // The packet's arrays hold a whole vector past any entry `first` starts.
+    const VI loaded = hn::BitCast(di, hn::PromoteTo(du64, hn::LoadU(du, &packet.slot[k][first])));
+    const VI slot = hn::IfThenElse(valid, loaded, hn::Set(di, packet.slot[k][first + n - 1]));
+    c.fx[k] = hn::GatherIndex(di, screen.fx.data(), slot);
+    c.fy[k] = hn::GatherIndex(di, screen.fy.data(), slot);
+    c.x[k] = hn::GatherIndex(dd, screen.x.data(), slot);
+    c.y[k] = hn::GatherIndex(dd, screen.y.data(), slot);
+    c.d[k] = hn::GatherIndex(dd, screen.d.data(), slot);
+    c.inv_w[k] = context.compact ? hn::Zero(dd) : hn::GatherIndex(dd, screen.inv_w.data(), slot);
   }
+  return c;
 }
 
 // ceil(v / 2^bits), as CeilShift in setup.cpp: -((-v) >> bits).
@@ -170,20 +176,16 @@ void StoreFastDepth(const SetupContext& context, const VI fx[3], const VI fy[3],
 
 // SetupPiece's arithmetic for one vector of triangles; every lane's result
 // goes to `out`, its fate decides which of them a record uses.
-void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
+void SetupVector(const SetupContext& context, CornerLanes c, Lanes& out) {
   const DI di;
   const DD dd;
   const VI zero = hn::Zero(di);
-  VI fx[3], fy[3];
-  VD x[3], y[3], d[3], inv_w[3];
-  for (int k = 0; k < 3; ++k) {
-    fx[k] = hn::Load(di, c.fx[k]);
-    fy[k] = hn::Load(di, c.fy[k]);
-    x[k] = hn::Load(dd, c.x[k]);
-    y[k] = hn::Load(dd, c.y[k]);
-    d[k] = hn::Load(dd, c.d[k]);
-    inv_w[k] = hn::Load(dd, c.inv_w[k]);
-  }
+  VI* fx = c.fx;
+  VI* fy = c.fy;
+  VD* x = c.x;
+  VD* y = c.y;
+  VD* d = c.d;
+  VD* inv_w = c.inv_w;
   // TwiceSignedArea: exact in int64 (Highway's int64 Mul is the low 64 bits
   // of the product on every target, and the product fits).
   const VI area2 = hn::Sub(hn::Mul(hn::Sub(fx[1], fx[0]), hn::Sub(fy[2], fy[0])),
@@ -217,10 +219,18 @@ void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
   const MI small = (context.cull & kCullSmall)
                        ? hn::Not(BoxContainsSampleV(context, lo_x, lo_y, hi_x, hi_y))
                        : hn::FirstN(di, 0);
-  // Edges k opposite vertex k (MakeTriangleEdges) and the pixel box.
-  StoreEdge(fx[1], fy[1], fx[2], fy[2], 0, out);
-  StoreEdge(fx[2], fy[2], fx[0], fy[0], 1, out);
-  StoreEdge(fx[0], fy[0], fx[1], fy[1], 2, out);
+  // Edges k opposite vertex k (MakeTriangleEdges) and the pixel box; a
+  // compact record keeps only the vertices (the edges' start points).
+  if (context.compact) {
+    for (int e = 0; e < 3; ++e) {
+      hn::Store(fx[(e + 1) % 3], di, out.x0[e]);
+      hn::Store(fy[(e + 1) % 3], di, out.y0[e]);
+    }
+  } else {
+    StoreEdge(fx[1], fy[1], fx[2], fy[2], 0, out);
+    StoreEdge(fx[2], fy[2], fx[0], fy[0], 1, out);
+    StoreEdge(fx[0], fy[0], fx[1], fy[1], 2, out);
+  }
   const int bits = context.subpixel_bits;
   hn::Store(hn::Max(zero, hn::ShiftRightSame(lo_x, bits)), di, out.px_min);
   hn::Store(hn::Min(hn::Set(di, context.width - 1), hn::ShiftRightSame(hi_x, bits)), di,
@@ -238,16 +248,18 @@ void SetupVector(const SetupContext& context, const Corners& c, Lanes& out) {
   const VD ddy = hn::Div(hn::Neg(ny), nz);
   const hn::Mask<DD> plane_ok =
       hn::AndNot(hn::Eq(nz, hn::Zero(dd)), hn::And(hn::IsFinite(ddx), hn::IsFinite(ddy)));
-  hn::Store(x[0], dd, out.x);
-  hn::Store(y[0], dd, out.y);
-  hn::Store(d[0], dd, out.d);
-  hn::Store(ddx, dd, out.ddx);
-  hn::Store(ddy, dd, out.ddy);
+  if (!context.compact) {  // a compact record keeps neither the plane nor 1/w
+    hn::Store(x[0], dd, out.x);
+    hn::Store(y[0], dd, out.y);
+    hn::Store(d[0], dd, out.d);
+    hn::Store(ddx, dd, out.ddx);
+    hn::Store(ddy, dd, out.ddy);
+    for (int k = 0; k < 3; ++k) hn::Store(inv_w[k], dd, out.inv_w[k]);
+  }
   if (context.fast_depth) {
     const VD plane[5] = {x[0], y[0], d[0], ddx, ddy};
     StoreFastDepth(context, fx, fy, plane, hn::IfThenElse(negative, hn::Neg(area2), area2), out);
   }
-  for (int k = 0; k < 3; ++k) hn::Store(inv_w[k], dd, out.inv_w[k]);
   // Fates in SetupPiece's order of tests.
   VI fate = hn::IfThenElseZero(hn::Not(hn::RebindMask(di, plane_ok)), hn::Set(di, kLaneScalar));
   fate = hn::IfThenElse(small, hn::Set(di, kLaneSmall), fate);
@@ -291,17 +303,11 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, const SetupContext&
 }
 
 // The compact record of lane j (CompactRecords of what AppendRecord would
-// append): written from the lanes when its fast terms are finite; else the
-// full record is appended and indexed. A box clamped away stores nothing.
-void AppendCompact(const Lanes& l, int j, std::uint32_t prim, const SetupContext& context,
-                   SetupBatch& batch) {
+// append), from the lanes; a box clamped away stores nothing. Lanes whose
+// fast terms are not finite take the scalar code instead (compact lanes
+// carry no 1/w for their full record).
+void AppendCompact(const Lanes& l, int j, std::uint32_t prim, SetupBatch& batch) {
   if (l.px_min[j] > l.px_max[j] || l.py_min[j] > l.py_max[j]) return;
-  if (!l.finite[j]) {
-    const std::size_t first = batch.triangles.size();
-    AppendRecord(l, j, prim, context, batch.triangles);
-    CompactRecords(context, first, batch);
-    return;
-  }
   CompactTriangle& c = batch.compact.emplace_back();
   // Vertex k is the start of edge k + 1 (MakeTriangleEdges).
   for (int k = 0; k < 3; ++k) {
@@ -320,21 +326,21 @@ void AppendCompact(const Lanes& l, int j, std::uint32_t prim, const SetupContext
   c.py_max = static_cast<std::uint16_t>(l.py_max[j]);
 }
 
-void SetupPacketSimd(const SetupContext& context, const ScreenPosition* screen,
+void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
                      TrianglePacket& packet, SetupBatch& batch) {
   const int lanes = static_cast<int>(hn::Lanes(DI()));
-  Corners corners;
   Lanes out;
   for (int first = 0; first < packet.size; first += lanes) {
     const int n = std::min(lanes, packet.size - first);
-    Gather(screen, packet, first, n, lanes, corners);
-    SetupVector(context, corners, out);
+    SetupVector(context, GatherCorners(context, screen, packet, first, n), out);
     for (int j = 0; j < n; ++j) {
       const std::uint32_t prim = packet.prim[first + j];
-      switch (out.fate[j]) {
+      const bool scalar = out.fate[j] == kLaneScalar ||
+                          (out.fate[j] == kLaneRasterized && context.compact && !out.finite[j]);
+      switch (scalar ? kLaneScalar : out.fate[j]) {
         case kLaneRasterized:
           if (context.compact) {
-            AppendCompact(out, j, prim, context, batch);
+            AppendCompact(out, j, prim, batch);
           } else {
             AppendRecord(out, j, prim, context, batch.triangles);
           }
@@ -415,7 +421,7 @@ std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& s
     const int at = packet.size;
     for (int k = 0; k < 3; ++k) hn::CompressStore(slot[k], keep, du, packet.slot[k].data() + at);
     packet.size += static_cast<int>(hn::CompressStore(prim, keep, du, packet.prim.data() + at));
-    if (packet.size >= kPacketTriangles) SetupPacketSimd(context, source.screen, packet, batch);
+    if (packet.size >= kPacketTriangles) SetupPacketSimd(context, *source.screen, packet, batch);
     t += n;
     if (n < lanes) return t;
   }

@@ -182,7 +182,7 @@ hn::Vec<DI> RoundHalfAwayToInt(hn::Vec<DD> v) {
 // ((x/w + 1)·0.5)·W and ((1 - y/w)·0.5)·H, SnapToFixed's llround(s·2^bits),
 // z/w and 1/w, each in that operation order.
 void ProjectWindowSimd(const ProjectionParams& params, const ClipSpaceVertices& clip,
-                       ScreenPosition* screen) {
+                       ScreenCorners& screen) {
   const DD d;
   const DI di;
   const std::size_t lanes = hn::Lanes(d);
@@ -192,8 +192,8 @@ void ProjectWindowSimd(const ProjectionParams& params, const ClipSpaceVertices& 
   const auto height = hn::Set(d, static_cast<double>(params.height));
   const auto scale = hn::Set(d, FixedScale(params.subpixel_bits));
   const std::size_t count = clip.x.size();
-  HWY_ALIGN double sx[kMaxLanes], sy[kMaxLanes], depth[kMaxLanes], inv_w[kMaxLanes];
-  HWY_ALIGN std::int64_t fx[kMaxLanes], fy[kMaxLanes];
+  // Whole vectors are stored: the arrays get a vector of room past `count`.
+  screen.Resize(count + lanes);
   HWY_ALIGN double in[4][kMaxLanes] = {};
   for (std::size_t j = 0; j < count; j += lanes) {
     const std::size_t n = std::min(lanes, count - j);
@@ -212,22 +212,14 @@ void ProjectWindowSimd(const ProjectionParams& params, const ClipSpaceVertices& 
     const auto vw = hn::LoadU(d, w);
     const auto px = hn::Mul(hn::Mul(hn::Add(hn::Div(hn::LoadU(d, x), vw), one), half), width);
     const auto py = hn::Mul(hn::Mul(hn::Sub(one, hn::Div(hn::LoadU(d, y), vw)), half), height);
-    hn::Store(px, d, sx);
-    hn::Store(py, d, sy);
-    hn::Store(hn::Div(hn::LoadU(d, z), vw), d, depth);
-    hn::Store(hn::Div(one, vw), d, inv_w);
-    hn::Store(RoundHalfAwayToInt(hn::Mul(px, scale)), di, fx);
-    hn::Store(RoundHalfAwayToInt(hn::Mul(py, scale)), di, fy);
-    // ScreenPosition is AoS (a corner reads all of it at once).
-    for (std::size_t l = 0; l < n; ++l) {
-      ScreenPosition& out = screen[j + l];
-      out.fixed = {fx[l], fy[l]};
-      out.x = sx[l];
-      out.y = sy[l];
-      out.d = depth[l];
-      out.inv_w = inv_w[l];
-    }
+    hn::StoreU(px, d, screen.x.data() + j);
+    hn::StoreU(py, d, screen.y.data() + j);
+    hn::StoreU(hn::Div(hn::LoadU(d, z), vw), d, screen.d.data() + j);
+    hn::StoreU(hn::Div(one, vw), d, screen.inv_w.data() + j);
+    hn::StoreU(RoundHalfAwayToInt(hn::Mul(px, scale)), di, screen.fx.data() + j);
+    hn::StoreU(RoundHalfAwayToInt(hn::Mul(py, scale)), di, screen.fy.data() + j);
   }
+  screen.Resize(count);
 }
 
 std::int64_t VertexCompiledTarget() { return HWY_TARGET; }
@@ -282,7 +274,7 @@ void TransformVertexListSimd(std::int64_t target, const scene::Mesh& mesh, const
 }
 
 void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
-                         const ClipSpaceVertices& clip, ScreenPosition* screen) {
+                         const ClipSpaceVertices& clip, ScreenCorners& screen) {
   const auto run = HWY_DISPATCH_TABLE(ProjectWindowSimd)[VertexTableIndex(target)];
   run(params, clip, screen);
 }

@@ -165,13 +165,16 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
           options.front_face = face;
           detail::SetupContext context =
               detail::MakeSetupContext(s, options, *SamplePattern::Standard(samples));
-          const std::vector<detail::ScreenPosition> screen = SyntheticCorners(rng, bits, 203);
-          const int n = static_cast<int>(screen.size() / 3);
+          const std::vector<detail::ScreenPosition> positions = SyntheticCorners(rng, bits, 203);
+          detail::ScreenCorners screen;
+          screen.Resize(positions.size());
+          for (std::size_t j = 0; j < positions.size(); ++j) screen.Set(j, positions[j]);
+          const int n = static_cast<int>(positions.size() / 3);
           detail::SetupBatch scalar;
           for (int t = 0; t < n; ++t) {
             const std::array<std::uint32_t, 3> slot{std::uint32_t(3 * t), std::uint32_t(3 * t + 1),
                                                     std::uint32_t(3 * t + 2)};
-            detail::SetupUnclipped(context, screen.data(), slot, static_cast<std::uint32_t>(t),
+            detail::SetupUnclipped(context, screen, slot, static_cast<std::uint32_t>(t),
                                    scalar);
           }
           EXPECT_GT(scalar.counts.rasterized, 0);
@@ -183,7 +186,7 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
             for (int t = 0; t < n; ++t) {
               const std::array<std::uint32_t, 3> slot{
                   std::uint32_t(3 * t), std::uint32_t(3 * t + 1), std::uint32_t(3 * t + 2)};
-              detail::SetupUnclipped(context, screen.data(), slot, static_cast<std::uint32_t>(t),
+              detail::SetupUnclipped(context, screen, slot, static_cast<std::uint32_t>(t),
                                      reference);
             }
             if (compact) ExpectCompactStandsFor(scalar, reference, "synthetic corners");
@@ -199,11 +202,11 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
                 p.prim[p.size++] = static_cast<std::uint32_t>(t);
                 // Packets cut short at random, as clipped triangles cut them.
                 if (p.size == detail::kPacketTriangles || rng() % 9 == 0) {
-                  packet_setup(context, screen.data(), p, packet);
+                  packet_setup(context, screen, p, packet);
                   EXPECT_EQ(p.size, 0);
                 }
               }
-              if (p.size > 0) packet_setup(context, screen.data(), p, packet);
+              if (p.size > 0) packet_setup(context, screen, p, packet);
               ExpectSameBatch(reference, packet,
                               hwy::TargetName(target) + std::string(" bits ") +
                                   std::to_string(bits) + " samples " + std::to_string(samples) +

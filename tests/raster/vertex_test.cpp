@@ -288,10 +288,11 @@ TEST(RasterVertex, SimdProjectionEqualsScalarOnEveryTarget) {
           AddClip(clip, u(rng) * w, u(rng) * w, u(rng) * w, w);
         }
         const detail::ProjectionParams params{1920, 1080, bits};
-        std::vector<detail::ScreenPosition> got(count);
-        detail::ProjectVerticesSimd(target, params, clip, got.data());
+        detail::ScreenCorners got;
+        detail::ProjectVerticesSimd(target, params, clip, got);
+        ASSERT_EQ(got.size(), count);
         for (std::size_t j = 0; j < count; ++j) {
-          ExpectSameProjection(ScalarProjection(params, clip, j), got[j],
+          ExpectSameProjection(ScalarProjection(params, clip, j), got.At(j),
                                std::string(hwy::TargetName(target)) + " slot " + std::to_string(j));
         }
       }
@@ -316,20 +317,20 @@ TEST(RasterVertex, SimdSnapRoundsHalvesAwayFromZeroLikeLlround) {
   }
   ASSERT_EQ(std::fmod(scene::ClipToScreen(clip.x[0], 0.0, 1.0, 1, 1).x * scale, 1.0), -0.5);
   for (const std::int64_t target : Targets()) {
-    std::vector<detail::ScreenPosition> got(clip.x.size());
-    detail::ProjectVerticesSimd(target, params, clip, got.data());
+    detail::ScreenCorners got;
+    detail::ProjectVerticesSimd(target, params, clip, got);
     int negative_halves = 0;
     for (std::size_t j = 0; j < clip.x.size(); ++j) {
       const detail::ScreenPosition want = ScalarProjection(params, clip, j);
-      ExpectSameProjection(want, got[j],
+      ExpectSameProjection(want, got.At(j),
                            std::string(hwy::TargetName(target)) + " slot " + std::to_string(j));
       negative_halves += want.fixed.y < 0 && j % 3 == 0;
     }
     EXPECT_GT(negative_halves, 30);
     // Spot checks against the rounding rule itself: 0.5 -> 1, -0.5 -> -1, 2.5 -> 3.
-    EXPECT_EQ(got[3 * 70].fixed.x, 1);
-    EXPECT_EQ(got[3 * 69].fixed.x, -1);
-    EXPECT_EQ(got[3 * 72].fixed.x, 3);
+    EXPECT_EQ(got.fx[3 * 70], 1);
+    EXPECT_EQ(got.fx[3 * 69], -1);
+    EXPECT_EQ(got.fx[3 * 72], 3);
   }
 }
 

@@ -181,6 +181,24 @@ struct ScreenPosition {
   double x = 0.0, y = 0.0, d = 0.0, inv_w = 0.0;
 };
 
+/// The screen positions of a batch's slots, SoA: packet setup gathers each
+/// field for a vector of corners at once.
+struct ScreenCorners {
+  std::vector<std::int64_t> fx, fy;
+  std::vector<double> x, y, d, inv_w;
+
+  std::size_t size() const { return fx.size(); }
+  void Resize(std::size_t n) {
+    fx.resize(n), fy.resize(n), x.resize(n), y.resize(n), d.resize(n), inv_w.resize(n);
+  }
+  ScreenPosition At(std::size_t j) const {
+    return ScreenPosition{{fx[j], fy[j]}, x[j], y[j], d[j], inv_w[j]};
+  }
+  void Set(std::size_t j, const ScreenPosition& p) {
+    fx[j] = p.fixed.x, fy[j] = p.fixed.y, x[j] = p.x, y[j] = p.y, d[j] = p.d, inv_w[j] = p.inv_w;
+  }
+};
+
 /// The vertices one batch uses, transformed by setup itself (scratch reused
 /// from batch to batch). A mesh in index order (grids, UV spheres, soups)
 /// references a narrow index window per batch: slot = index - base, and
@@ -192,7 +210,7 @@ struct ScreenPosition {
 /// is TransformVertexRange's.
 struct VertexWindow {
   ClipSpaceVertices clip;
-  std::vector<ScreenPosition> screen;  ///< valid where used and clip.outcode has no clip bit
+  ScreenCorners screen;  ///< valid where used and clip.outcode has no clip bit
   std::vector<std::uint8_t> used;      ///< per slot: some corner of the batch reads it
   std::size_t base = 0;
   bool per_corner = false;
@@ -247,7 +265,7 @@ struct TrianglePacket {
 /// exactly the fates that the scalar path (SetupUnclipped per triangle)
 /// would. Lanes whose unsnapped positions give no depth plane take
 /// SetupUnclipped. Leaves the packet empty.
-using PacketSetup = void (*)(const SetupContext& context, const ScreenPosition* screen,
+using PacketSetup = void (*)(const SetupContext& context, const ScreenCorners& screen,
                              TrianglePacket& packet, SetupBatch& batch);
 
 /// The packet setup compiled for a Highway target bit (one AvailableTargets
@@ -262,7 +280,7 @@ struct PacketSource {
   const std::uint32_t* indices = nullptr;
   std::size_t num_vertices = 0;
   const std::uint32_t* outcode = nullptr;
-  const ScreenPosition* screen = nullptr;
+  const ScreenCorners* screen = nullptr;
   std::size_t base = 0, begin = 0;
   bool per_corner = false;
 };
@@ -289,7 +307,7 @@ void IndexRange(std::int64_t target, const std::uint32_t* ids, std::size_t n,
 /// The scalar setup of one triangle that needs no clipping, from its
 /// corners' cached screen positions: appends its record (if it reaches the
 /// sample loop) to batch.triangles and counts its fate.
-void SetupUnclipped(const SetupContext& context, const ScreenPosition* screen,
+void SetupUnclipped(const SetupContext& context, const ScreenCorners& screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch);
 

@@ -16,7 +16,7 @@
 
 namespace tessera::raster::detail {
 
-struct ScreenPosition;  // setup.h
+struct ScreenCorners;  // setup.h
 
 /// Outcode bits, one per plane of FramePlanes in the same order, plus a bit
 /// for a vertex whose clip position is not finite.
@@ -136,6 +136,6 @@ struct ProjectionParams {
 /// the scalar projection wherever the clip position needs no clipping
 /// (finite, inside near/far and the guard band), unspecified elsewhere.
 void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
-                         const ClipSpaceVertices& clip, ScreenPosition* screen);
+                         const ClipSpaceVertices& clip, ScreenCorners& screen);
 
 }  // namespace tessera::raster::detail
