@@ -29,6 +29,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 using DI = hn::ScalableTag<std::int64_t>;
 using DD = hn::Rebind<double, DI>;
 using DF = hn::Rebind<float, DI>;
+using DU32 = hn::Rebind<std::uint32_t, DI>;  // packet slots, a lane per int64 lane
 using VI = hn::Vec<DI>;
 using VD = hn::Vec<DD>;
 using MI = hn::Mask<DI>;
@@ -367,6 +368,39 @@ void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
   packet.size = 0;
 }
 
+// SetupPiece's first two fates (zero area, then back-facing) of the lanes
+// in `keep`, from their snapped corners alone: counted here, so that only
+// the triangles left (most of a closed mesh's back half is culled) gather
+// the rest of their corners and set up. Returns the lanes left.
+hn::Mask<DU32> CullFacing(const SetupContext& context, const ScreenCorners& screen,
+                          const hn::Vec<DU32> slot[3], hn::Mask<DU32> keep, SetupBatch& batch) {
+  const DI di;
+  const DU32 du;
+  const hn::Rebind<std::uint64_t, DI> du64;
+  // Masks change lane type through their bits (the vectors differ in size).
+  std::uint8_t bits[8] = {};
+  hn::StoreMaskBits(du, keep, bits);
+  const MI keep64 = hn::LoadMaskBits(di, bits);
+  VI fx[3], fy[3];
+  for (int k = 0; k < 3; ++k) {
+    // Lanes not kept may read any slot of the window: all of them exist.
+    const VI index = hn::BitCast(di, hn::PromoteTo(du64, slot[k]));
+    fx[k] = hn::GatherIndex(di, screen.fx.data(), index);
+    fy[k] = hn::GatherIndex(di, screen.fy.data(), index);
+  }
+  const VI area2 = hn::Sub(hn::Mul(hn::Sub(fx[1], fx[0]), hn::Sub(fy[2], fy[0])),
+                           hn::Mul(hn::Sub(fy[1], fy[0]), hn::Sub(fx[2], fx[0])));
+  const VI zero = hn::Zero(di);
+  const MI zero_area = hn::And(keep64, hn::Eq(area2, zero));
+  const MI negative = hn::Lt(area2, zero);
+  const MI front = context.front_face == FrontFace::kCcw ? negative : hn::Not(negative);
+  const MI backface = hn::AndNot(zero_area, hn::AndNot(front, keep64));
+  batch.counts.zero_area += static_cast<std::int64_t>(hn::CountTrue(di, zero_area));
+  batch.counts.backface += static_cast<std::int64_t>(hn::CountTrue(di, backface));
+  hn::StoreMaskBits(di, hn::AndNot(hn::Or(zero_area, backface), keep64), bits);
+  return hn::LoadMaskBits(du, bits);
+}
+
 // SetupTriangles' loop per vector of triangles (PacketCollect in setup.h):
 // ids deinterleaved, slots, outcodes gathered; a lane the loop must take
 // itself ends the run there, after the lanes before it are counted or
@@ -374,7 +408,7 @@ void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
 std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& source,
                               std::size_t t, std::size_t end, TrianglePacket& packet,
                               SetupBatch& batch) {
-  using DU = hn::Rebind<std::uint32_t, DI>;
+  using DU = DU32;
   using DS = hn::Rebind<std::int32_t, DI>;
   const DU du;
   const DS ds;
@@ -416,7 +450,8 @@ std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& s
     const std::size_t n = first_stop < 0 ? lanes : static_cast<std::size_t>(first_stop);
     const auto taken = hn::FirstN(du, n);
     batch.counts.frustum += static_cast<std::int64_t>(hn::CountTrue(du, hn::And(culled, taken)));
-    const auto keep = hn::AndNot(culled, taken);
+    auto keep = hn::AndNot(culled, taken);
+    if (context.cull & kCullBackface) keep = CullFacing(context, *source.screen, slot, keep, batch);
     const auto prim = hn::Add(hn::Iota(du, 0), hn::Set(du, static_cast<std::uint32_t>(t)));
     const int at = packet.size;
     for (int k = 0; k < 3; ++k) hn::CompressStore(slot[k], keep, du, packet.slot[k].data() + at);
