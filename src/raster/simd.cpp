@@ -198,6 +198,39 @@ void WriteSample(VisibilityBuffer& vis, std::size_t index, const LaneOut& out, s
   vis.prim_id[index] = prim;
 }
 
+// Writes the lanes `m` of a vector of contiguous samples from `index` on
+// (stored depths and the ids); returns how many. AVX2 and AVX-512 store
+// with hardware masks, which never touch the lanes left out (samples of a
+// neighbouring tile may be another task's); the other targets write lane by
+// lane.
+std::int64_t WriteRowLanes(VisibilityBuffer& vis, std::size_t index, hn::Vec<DD> stored,
+                           hn::Mask<DI> m, std::uint32_t mesh_id, std::uint32_t prim) {
+#if HWY_TARGET <= HWY_AVX2
+  const DI di;
+  const DF df;
+  const hn::Rebind<std::uint32_t, DI> du;
+  std::uint8_t bits[8] = {};
+  const std::size_t n = hn::StoreMaskBits(di, m, bits);
+  (void)n;
+  hn::BlendedStore(hn::DemoteTo(df, stored), hn::LoadMaskBits(df, bits), df,
+                   vis.depth.data() + index);
+  const auto m32 = hn::LoadMaskBits(du, bits);
+  hn::BlendedStore(hn::Set(du, mesh_id), m32, du, vis.mesh_id.data() + index);
+  hn::BlendedStore(hn::Set(du, prim), m32, du, vis.prim_id.data() + index);
+  return static_cast<std::int64_t>(hn::CountTrue(di, m));
+#else
+  LaneOut out;
+  out.Spill(stored, m);
+  std::int64_t written = 0;
+  for (std::size_t j = 0; j < hn::Lanes(DI()); ++j) {
+    if (!out.Has(j)) continue;
+    WriteSample(vis, index + j, out, j, mesh_id, prim);
+    ++written;
+  }
+  return written;
+#endif
+}
+
 // The samples of one block row [bx0, bx1] at pixel row py, whose edge
 // values at the row's first pixel origin are row_e; returns how many were
 // written.
@@ -236,13 +269,7 @@ std::int64_t RasterizeRow(const RasterTriangle& t, const TriangleLanes& l, std::
       m = hn::And(m, hn::RebindMask(di, closer));
       if (hn::AllFalse(di, m)) continue;
     }
-    LaneOut out;
-    out.Spill(stored, m);
-    for (std::size_t j = 0; j < lanes; ++j) {
-      if (!out.Has(j)) continue;
-      WriteSample(vis, base + k + j, out, j, mesh_id, t.prim);
-      ++written;
-    }
+    written += WriteRowLanes(vis, base + k, stored, m, mesh_id, t.prim);
   }
   return written;
 }
@@ -367,6 +394,28 @@ std::int64_t RasterizeBlock(const RasterTriangle& t, const TriangleLanes& l, std
   return written;
 }
 
+// Marks the blocks that pixels `box` touch as changed.
+void MarkDirty(const HiZ& hiz, const PixelRect& box) {
+  for (int by = box.y0 / kBlockPx; by <= box.y1 / kBlockPx; ++by) {
+    for (int bx = box.x0 / kBlockPx; bx <= box.x1 / kBlockPx; ++bx) {
+      hiz.dirty[static_cast<std::size_t>(by) * hiz.blocks_x + bx] = 1;
+    }
+  }
+}
+
+// Whether every block that pixels `box` touch rejects the triangle (HiZRejects
+// of the box's part in each).
+bool HiddenInEveryBlock(const RasterTriangle& t, const TileInput& input, const PixelRect& box) {
+  for (int by = box.y0 / kBlockPx * kBlockPx; by <= box.y1; by += kBlockPx) {
+    for (int bx = box.x0 / kBlockPx * kBlockPx; bx <= box.x1; bx += kBlockPx) {
+      const PixelRect part{std::max(bx, box.x0), std::min(bx + kBlockPx - 1, box.x1),
+                           std::max(by, box.y0), std::min(by + kBlockPx - 1, box.y1)};
+      if (!HiZRejects(t, input, part, bx, by)) return false;
+    }
+  }
+  return true;
+}
+
 // The block descent of one triangle over its box within the tile.
 void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInput& input,
                    const PixelRect& box, EdgeScratch& r, TileCounts& counts) {
@@ -374,6 +423,21 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
   const TileTables& tab = *input.tables;
   FillEdgeOffsets(t, context, tab.row_samples, r);
   const TriangleLanes l = MakeTriangleLanes(t, context.precision);
+  if (box.x1 - box.x0 < kBlockPx) {
+    // A box at most a block row wide: its rows one after the other, with no
+    // descent (which would split it at block edges and classify each part);
+    // the hierarchical depth skips it only when every block it touches is
+    // nearer.
+    ++counts.narrow;
+    if (input.hiz.farthest != nullptr && HiddenInEveryBlock(t, input, box)) {
+      ++counts.narrow_rejected_hiz;
+      return;
+    }
+    const std::int64_t written = RasterizeBlock(t, l, mesh_id, input, r, box, /*full=*/false);
+    if (written > 0 && input.hiz.dirty != nullptr) MarkDirty(input.hiz, box);
+    counts.written += written;
+    return;
+  }
   // Blocks are aligned to the tile's origin (tile_px is a multiple of 8).
   for (int by = input.y0 + (box.y0 - input.y0) / kBlockPx * kBlockPx; by <= box.y1;
        by += kBlockPx) {
@@ -394,15 +458,6 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
       const std::int64_t written = RasterizeBlock(t, l, mesh_id, input, r, block, c.full);
       if (written > 0 && input.hiz.dirty != nullptr) input.hiz.dirty[input.hiz.Index(bx, by)] = 1;
       counts.written += written;
-    }
-  }
-}
-
-// Marks the blocks that pixels `box` touch as changed.
-void MarkDirty(const HiZ& hiz, const PixelRect& box) {
-  for (int by = box.y0 / kBlockPx; by <= box.y1 / kBlockPx; ++by) {
-    for (int bx = box.x0 / kBlockPx; bx <= box.x1 / kBlockPx; ++bx) {
-      hiz.dirty[static_cast<std::size_t>(by) * hiz.blocks_x + bx] = 1;
     }
   }
 }
@@ -528,6 +583,8 @@ void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
   tile_counts.blocks_full += counts.blocks_full;
   tile_counts.blocks_partial += counts.blocks_partial;
   tile_counts.direct += counts.direct;
+  tile_counts.narrow += counts.narrow;
+  tile_counts.narrow_rejected_hiz += counts.narrow_rejected_hiz;
   tile_counts.blocks_rejected_hiz += counts.blocks_rejected_hiz;
   tile_counts.direct_rejected_hiz += counts.direct_rejected_hiz;
 }

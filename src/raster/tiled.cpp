@@ -373,6 +373,8 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
     total.blocks_full += c.blocks_full;
     total.blocks_partial += c.blocks_partial;
     total.direct += c.direct;
+    total.narrow += c.narrow;
+    total.narrow_rejected_hiz += c.narrow_rejected_hiz;
     total.blocks_rejected_hiz += c.blocks_rejected_hiz;
     total.direct_rejected_hiz += c.direct_rejected_hiz;
   }
@@ -381,6 +383,8 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   stats.Add("blocks.full", total.blocks_full);
   stats.Add("blocks.partial", total.blocks_partial);
   stats.Add("blocks.direct", total.direct);
+  stats.Add("blocks.narrow", total.narrow);
+  stats.Add("blocks.narrow_rejected_hiz", total.narrow_rejected_hiz);
   stats.Add("blocks.rejected_hiz", total.blocks_rejected_hiz);
   stats.Add("blocks.direct_rejected_hiz", total.direct_rejected_hiz);
 }

@@ -123,6 +123,8 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
         EXPECT_EQ(a.counts.written, b.counts.written);
         EXPECT_EQ(a.counts.direct, b.counts.direct);
         EXPECT_EQ(a.counts.blocks_partial, b.counts.blocks_partial);
+        EXPECT_EQ(a.counts.narrow, b.counts.narrow);
+        EXPECT_GT(a.counts.narrow, 0);
         EXPECT_GT(a.counts.blocks_partial, 0);
         ASSERT_EQ(a.out.depth.size(), b.out.depth.size());
         EXPECT_EQ(

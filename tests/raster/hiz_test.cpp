@@ -48,7 +48,7 @@ scene::Scene OccludedScene(std::uint64_t seed, int occluders, int n, bool back_t
 
 // Renders with and without occlusion culling (tiled) and the reference;
 // returns the blocks the hierarchical depth rejected (blocks of the descent
-// plus small-triangle boxes).
+// plus small-triangle and narrow boxes).
 std::int64_t ExpectOcclusionChangesNothing(const scene::Scene& s, RenderOptions options,
                                            const SamplePattern& pattern) {
   VisibilityBuffer reference, without, with;
@@ -73,7 +73,13 @@ std::int64_t ExpectOcclusionChangesNothing(const scene::Scene& s, RenderOptions 
   EXPECT_EQ(without_stats.counts.at("blocks.direct_rejected_hiz"), 0);
   EXPECT_LE(with_stats.counts.at("blocks.direct_rejected_hiz"),
             with_stats.counts.at("blocks.direct"));
-  return rejected + with_stats.counts.at("blocks.direct_rejected_hiz");
+  // So are boxes at most a block wide, which skip the descent either way.
+  EXPECT_EQ(with_stats.counts.at("blocks.narrow"), without_stats.counts.at("blocks.narrow"));
+  EXPECT_EQ(without_stats.counts.at("blocks.narrow_rejected_hiz"), 0);
+  EXPECT_LE(with_stats.counts.at("blocks.narrow_rejected_hiz"),
+            with_stats.counts.at("blocks.narrow"));
+  return rejected + with_stats.counts.at("blocks.direct_rejected_hiz") +
+         with_stats.counts.at("blocks.narrow_rejected_hiz");
 }
 
 TEST(RasterHiZ, OcclusionCullingNeverChangesTheFrame) {

@@ -55,7 +55,10 @@ TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
       options.tile_px = tile;
       SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile));
       options.precision = Precision::kFast;
-      ExpectTiledMatches(s, options, SamplePattern::Center());
+      const Stats fast = ExpectTiledMatches(s, options, SamplePattern::Center());
+      // Every path of the tile stage ran: small boxes, narrow ones, the descent.
+      EXPECT_GT(fast.counts.at("blocks.direct"), 0);
+      EXPECT_GT(fast.counts.at("blocks.narrow"), 0);
       options.precision = Precision::kExact;
       const Stats stats = ExpectTiledMatches(s, options, SamplePattern::Center());
       EXPECT_EQ(stats.counts.at("threads"), threads);

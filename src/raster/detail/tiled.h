@@ -69,6 +69,8 @@ struct TileCounts {
   std::int64_t blocks_full = 0;      ///< inside all edges: no edge test per sample
   std::int64_t blocks_partial = 0;   ///< edges tested per sample
   std::int64_t direct = 0;           ///< small triangle-tile pairs tested sample by sample
+  std::int64_t narrow = 0;  ///< pairs at most a block wide, scanned row by row (no descent)
+  std::int64_t narrow_rejected_hiz = 0;  ///< narrow pairs behind every block they touch
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
   std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
 };
