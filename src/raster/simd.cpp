@@ -562,12 +562,38 @@ constexpr std::size_t kMergedPiece = 256;
 
 // Counts are summed locally and added once, so that tasks of neighbouring
 // tiles do not write the shared per-tile array triangle by triangle.
+// A tile reads few entries of each chunk's bin (sphere_1m: two or three),
+// too few for ReplayTriangles' prefetch to get ahead of them, and the bin's
+// references and records are scattered over the pass. So while one chunk
+// replays, the references of the chunk after next and the first records of
+// the next one are fetched (large triangles' rows are left to the replay).
+void PrefetchBinStart(const ChunkView& chunk, const TileInput& input, bool records) {
+  const ChunkBins& bins = *chunk.bins;
+  const std::uint32_t* refs = bins.refs.data() + bins.begin[input.tile];
+  const std::uint32_t n = bins.begin[input.tile + 1] - bins.begin[input.tile];
+  if (!records) {
+    if (n > 0) hwy::Prefetch(refs);
+    return;
+  }
+  const std::size_t record_bytes =
+      input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
+  for (std::uint32_t k = 0; k < std::min(n, 2 * kPrefetchAhead); ++k) {
+    if (chunk.compact != nullptr) {
+      hwy::Prefetch(chunk.compact + refs[k]);
+    } else {
+      PrefetchRecord(chunk.triangles[refs[k]], record_bytes);
+    }
+  }
+}
+
 void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
   const TileTables& tab = *input.tables;
   EdgeScratch scratch(tab.row_samples);
   TileCounts counts;
   for (std::size_t c = 0; c < input.num_chunks; ++c) {
     const ChunkView& chunk = input.chunks[c];
+    if (c + 2 < input.num_chunks) PrefetchBinStart(input.chunks[c + 2], input, false);
+    if (c + 1 < input.num_chunks) PrefetchBinStart(input.chunks[c + 1], input, true);
     TileBinReader reader(*chunk.bins, input.tile);
     if (reader.refs_only()) {  // no large triangle in the tile's row: the bin in place
       ReplayTriangles(chunk, reader.refs(), reader.num_refs(), input, scratch, counts);
