@@ -41,6 +41,15 @@ TileTables MakeTileTables(const SampleContext& context) {
     tab.row_x[k] = (k / num_samples) + static_cast<double>(ox) * unit;
     tab.row_y[k] = static_cast<double>((*context.sample_y)[k % num_samples]) * unit;
   }
+  const std::size_t lane_entries = static_cast<std::size_t>(kRows32Px) * num_samples + kTableLanes32;
+  tab.lane_ox.assign(lane_entries, 0);
+  tab.lane_oy.assign(lane_entries, 0);
+  for (std::size_t k = 0; k < lane_entries; ++k) {
+    const std::size_t s = k % num_samples;
+    tab.lane_ox[k] = static_cast<std::int32_t>(
+        SampleToFixed(static_cast<int>(k / num_samples), (*context.sample_x)[s], bits));
+    tab.lane_oy[k] = static_cast<std::int32_t>((*context.sample_y)[s]);
+  }
   // Entries past a box's last sample (rows below the box) are computed too
   // but masked off by the kernel; a box has at most kDirectSamples samples.
   const std::size_t small_entries = static_cast<std::size_t>(kDirectSamples) * kSmallLanes;

@@ -21,6 +21,7 @@
 #include "raster/detail/fixed.h"
 #include "raster/detail/simd.h"
 #include "raster/detail/tiled.h"
+#include "raster/detail/rows32-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace tessera::raster::detail {
@@ -421,23 +422,29 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
                    const PixelRect& box, EdgeScratch& r, TileCounts& counts) {
   const SampleContext& context = *input.context;
   const TileTables& tab = *input.tables;
-  FillEdgeOffsets(t, context, tab.row_samples, r);
   const TriangleLanes l = MakeTriangleLanes(t, context.precision);
-  if (box.x1 - box.x0 < kBlockPx) {
-    // A box at most a block row wide: its rows one after the other, with no
-    // descent (which would split it at block edges and classify each part);
-    // the hierarchical depth skips it only when every block it touches is
-    // nearer.
+  // A box at most a block row wide (or, for the int32 kernel, kRows32Px):
+  // its rows one after the other, with no descent (which would split it at
+  // block edges and classify each part); the hierarchical depth skips it
+  // only when every block it touches is nearer.
+  const bool rows32 = kHaveRows32 && l.fast && tab.depth_bits == 0 &&
+                      box.x1 - box.x0 < kRows32Px &&
+                      EdgesFitInt32(t, context.subpixel_bits, tab.bounds, box);
+  if (rows32 || box.x1 - box.x0 < kBlockPx) {
     ++counts.narrow;
     if (input.hiz.farthest != nullptr && HiddenInEveryBlock(t, input, box)) {
       ++counts.narrow_rejected_hiz;
       return;
     }
-    const std::int64_t written = RasterizeBlock(t, l, mesh_id, input, r, box, /*full=*/false);
+    counts.rows32 += rows32;
+    if (!rows32) FillEdgeOffsets(t, context, tab.row_samples, r);
+    const std::int64_t written = rows32 ? RasterizeRows32(t, mesh_id, input, box)
+                                        : RasterizeBlock(t, l, mesh_id, input, r, box, false);
     if (written > 0 && input.hiz.dirty != nullptr) MarkDirty(input.hiz, box);
     counts.written += written;
     return;
   }
+  FillEdgeOffsets(t, context, tab.row_samples, r);
   // Blocks are aligned to the tile's origin (tile_px is a multiple of 8).
   for (int by = input.y0 + (box.y0 - input.y0) / kBlockPx * kBlockPx; by <= box.y1;
        by += kBlockPx) {
@@ -611,6 +618,7 @@ void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
   tile_counts.direct += counts.direct;
   tile_counts.narrow += counts.narrow;
   tile_counts.narrow_rejected_hiz += counts.narrow_rejected_hiz;
+  tile_counts.rows32 += counts.rows32;
   tile_counts.blocks_rejected_hiz += counts.blocks_rejected_hiz;
   tile_counts.direct_rejected_hiz += counts.direct_rejected_hiz;
 }

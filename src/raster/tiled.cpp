@@ -375,6 +375,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
     total.direct += c.direct;
     total.narrow += c.narrow;
     total.narrow_rejected_hiz += c.narrow_rejected_hiz;
+    total.rows32 += c.rows32;
     total.blocks_rejected_hiz += c.blocks_rejected_hiz;
     total.direct_rejected_hiz += c.direct_rejected_hiz;
   }
@@ -385,6 +386,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   stats.Add("blocks.direct", total.direct);
   stats.Add("blocks.narrow", total.narrow);
   stats.Add("blocks.narrow_rejected_hiz", total.narrow_rejected_hiz);
+  stats.Add("blocks.rows32", total.rows32);
   stats.Add("blocks.rejected_hiz", total.blocks_rejected_hiz);
   stats.Add("blocks.direct_rejected_hiz", total.direct_rejected_hiz);
 }

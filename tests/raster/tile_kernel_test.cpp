@@ -3,7 +3,8 @@
 // 16 samples in lanes) on pixel-sized triangles for every sample count,
 // sub-pixel precision and depth format, and on slivers that enter the
 // viewport at a corner (small boxes, edge coefficients near the fixed-point
-// limit); the block descent's row skipping on thin triangles.
+// limit); the block descent's row skipping on thin triangles; the int32 row
+// kernel on both sides of the bound that selects it.
 #include <bit>
 #include <random>
 #include <string>
@@ -134,6 +135,66 @@ TEST(RasterTileKernel, ThinTrianglesSkipRowsExactly) {
         stats = ExpectTiledMatches(s, options, pattern);
       }
       EXPECT_GT(stats.counts.at("blocks.partial"), 0);
+    }
+  }
+}
+
+TEST(RasterTileKernel, Int32RowsMatchTheReferenceOnBothSidesOfTheirBound) {
+  // Boxes 9 to 16 pixels wide: at 12 sub-pixel bits their edge values reach
+  // about 2^31, so some fit the int32 row kernel and some take the int64
+  // descent; at 8 bits all fit, at 16 none do. Every sample must match the
+  // reference on every target either way.
+  std::mt19937_64 rng(44);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  scene::Scene s = testing::MakeScene(160, 96, Camera90());
+  scene::Mesh m;
+  for (int t = 0; t < 600; ++t) {
+    // One pixel is about 0.06 units at depth 3; edges of 0.5 to 1 units.
+    const glm::dvec3 c(u(rng) * 4.5, u(rng) * 2.6, -3.0 + 0.3 * u(rng));
+    const double size = 0.75 + 0.25 * u(rng);
+    testing::AddTriangle(m, c + size * glm::dvec3(-0.5, -0.4 + 0.1 * u(rng), 0.2 * u(rng)),
+                         c + size * glm::dvec3(0.5 + 0.1 * u(rng), -0.4, 0.2 * u(rng)),
+                         c + size * glm::dvec3(0.1 * u(rng), 0.5, 0.2 * u(rng)));
+  }
+  // And triangles whose vertices snap onto pixel centres (at z = -3, x_s =
+  // 16x + 80 and y_s = 48 - 16y), so that samples lie exactly on their
+  // edges and the top-left rule decides them.
+  for (int t = 0; t < 300; ++t) {
+    const auto centre = [&](int i, int j) {
+      return glm::dvec3((i - 79.5) / 16.0, (47.5 - j) / 16.0, -3.0);
+    };
+    const int i = static_cast<int>(rng() % 140), j = static_cast<int>(rng() % 80);
+    const int w = 8 + static_cast<int>(rng() % 8), h = 2 + static_cast<int>(rng() % 14);
+    testing::AddTriangle(m, centre(i, j), centre(i + w, j + static_cast<int>(rng() % 3)),
+                         centre(i + static_cast<int>(rng() % (w + 1)), j + h));
+  }
+  testing::AddInstance(s, m, glm::dmat4(1.0));
+  for (const std::string& isa : testing::RunnableIsas()) {
+    for (int bits : {8, 12, 16}) {
+      for (int samples : {1, 4}) {
+        for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
+          RenderOptions options;
+          options.isa = isa;
+          options.subpixel_bits = bits;
+          options.depth = depth;
+          options.cull = kCullNone;
+          options.threads = 2;
+          options.precision = Precision::kFast;
+          SCOPED_TRACE(isa + " bits " + std::to_string(bits) + " samples " +
+                       std::to_string(samples) + " " + std::string(ToString(depth)));
+          const Stats stats = ExpectTiledMatches(s, options, *SamplePattern::Standard(samples));
+          if (isa != "avx2" && isa != "avx512") continue;  // the kernel needs masked stores
+          const std::int64_t rows32 = stats.counts.at("blocks.rows32");
+          if (bits == 8) {
+            EXPECT_GT(rows32, 0);
+          } else if (bits == 12) {
+            EXPECT_GT(rows32, 0);
+            EXPECT_GT(stats.counts.at("blocks.partial"), 0);  // wide boxes that did not fit
+          } else {
+            EXPECT_EQ(rows32, 0);
+          }
+        }
+      }
     }
   }
 }

@@ -71,6 +71,7 @@ struct TileCounts {
   std::int64_t direct = 0;           ///< small triangle-tile pairs tested sample by sample
   std::int64_t narrow = 0;  ///< pairs at most a block wide, scanned row by row (no descent)
   std::int64_t narrow_rejected_hiz = 0;  ///< narrow pairs behind every block they touch
+  std::int64_t rows32 = 0;  ///< pairs scanned row by row by the int32 kernel
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
   std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
 };
@@ -81,6 +82,12 @@ struct TileCounts {
 /// one: for a box of a few pixels the per-block and per-row set-up of the
 /// descent costs more than the samples themselves.
 inline constexpr int kDirectSamples = 16;
+
+/// Widest box (pixels) the int32 row kernel scans (rows32-inl.h).
+inline constexpr int kRows32Px = 16;
+/// Entries its int32 lane tables are padded by: the widest target's int32
+/// vector (AVX-512, 16 lanes).
+inline constexpr int kTableLanes32 = 16;
 
 /// Lanes every per-lane table is padded by: the widest target's int64
 /// vector (AVX-512, 8 lanes), so a full-vector load at any table entry
@@ -119,6 +126,10 @@ struct TileTables {
   std::vector<double> row_x, row_y;
   std::vector<double> small_fx, small_fy;
   std::vector<std::int64_t> small_index;
+  /// Int32 row kernel: sample k of a row of kRows32Px pixels (pixel k / S,
+  /// pattern sample k % S) is lane_ox[k], lane_oy[k] fixed-point units from
+  /// the row's first pixel origin (below 17 · 2^16, exact in int32).
+  std::vector<std::int32_t> lane_ox, lane_oy;
 };
 
 TileTables MakeTileTables(const SampleContext& context);

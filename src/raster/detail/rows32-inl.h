@@ -1,0 +1,129 @@
+// The fast contract's row kernel in int32 lanes, included by simd.cpp once
+// per Highway target (the -inl.h pattern of Highway's skeleton). A triangle
+// whose edge values at every sample of its box fit int32 is scanned row by
+// row over its box: each lane's edge value is the row start's exact value
+// plus dx·oy - dy·ox for its offset from the row's first pixel origin, in
+// wrapping int32 arithmetic, which ends at the exact value because that
+// value fits; the depth is FastSampleDepth's (an int32 converts to the same
+// float as through double); the row's depths and ids are tested and written
+// with hardware-masked loads and stores. Only AVX2 and AVX-512 have those,
+// so other targets keep the int64 kernels (the same bits either way).
+#if defined(TESSERA_RASTER_DETAIL_ROWS32_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef TESSERA_RASTER_DETAIL_ROWS32_INL_H_
+#undef TESSERA_RASTER_DETAIL_ROWS32_INL_H_
+#else
+#define TESSERA_RASTER_DETAIL_ROWS32_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include <cstdint>
+
+#include "raster/detail/fixed.h"
+#include "raster/detail/tiled.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace tessera::raster::detail {
+namespace HWY_NAMESPACE {
+
+#if HWY_TARGET <= HWY_AVX2
+inline constexpr bool kHaveRows32 = true;
+#else
+inline constexpr bool kHaveRows32 = false;
+#endif
+
+// Whether every edge value (with its bias) at the samples of `box` lies in
+// [-(2^31 - 2), 2^31 - 2]: the edge functions are affine, so their extremes
+// over the box of sample positions are at its corners, which lie inside the
+// viewport (exact in int64).
+inline bool EdgesFitInt32(const RasterTriangle& t, int bits, const SampleBounds& b,
+                          const PixelRect& box) {
+  constexpr std::int64_t kLimit = (std::int64_t{1} << 31) - 2;
+  const std::int64_t xs[2] = {SampleToFixed(box.x0, b.ox_min, bits),
+                              SampleToFixed(box.x1, b.ox_max, bits)};
+  const std::int64_t ys[2] = {SampleToFixed(box.y0, b.oy_min, bits),
+                              SampleToFixed(box.y1, b.oy_max, bits)};
+  for (const Edge& e : t.edges) {
+    for (const std::int64_t x : xs) {
+      for (const std::int64_t y : ys) {
+        const std::int64_t v = EvaluateEdge(e, x, y);
+        if (v > kLimit || v < -kLimit) return false;
+      }
+    }
+  }
+  return true;
+}
+
+// The rows of `box` (at most kRows32Px pixels wide, edges fitting int32,
+// fast terms finite, a float depth format): returns the samples written.
+inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_id,
+                                    const TileInput& input, const PixelRect& box) {
+  namespace hn = hwy::HWY_NAMESPACE;
+  const hn::ScalableTag<std::int32_t> di;
+  const hn::Rebind<float, decltype(di)> df;
+  const hn::Rebind<std::uint32_t, decltype(di)> du;
+  const SampleContext& context = *input.context;
+  const TileTables& tab = *input.tables;
+  VisibilityBuffer& vis = *input.visibility;
+  const int bits = context.subpixel_bits;
+  const std::size_t count = static_cast<std::size_t>(box.x1 - box.x0 + 1) * tab.num_samples;
+  const std::size_t lanes = hn::Lanes(di);
+  std::int64_t row_e[3], step[3];
+  hn::Vec<decltype(di)> dx[3], dy[3], bias[3];
+  for (int j = 0; j < 3; ++j) {
+    const Edge& e = t.edges[j];
+    row_e[j] = EvaluateEdge(e, std::int64_t{box.x0} << bits, std::int64_t{box.y0} << bits);
+    step[j] = e.dx * (std::int64_t{1} << bits);
+    // |dx|, |dy| < 2^31 (fixed.h): exact as int32.
+    dx[j] = hn::Set(di, static_cast<std::int32_t>(e.dx));
+    dy[j] = hn::Set(di, static_cast<std::int32_t>(e.dy));
+    bias[j] = hn::Set(di, static_cast<std::int32_t>(e.bias));
+  }
+  const auto z0 = hn::Set(df, t.fast.z0), dz1 = hn::Set(df, t.fast.dz1);
+  const auto dz2 = hn::Set(df, t.fast.dz2), area = hn::Set(df, t.fast.twice_area);
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  const auto below = hn::Set(di, -1);
+  const bool reversed = tab.format == DepthFormat::kF32Reversed;
+  const auto id = hn::Set(du, mesh_id), prim = hn::Set(du, t.prim);
+  std::int64_t written = 0;
+  for (int py = box.y0; py <= box.y1; ++py) {
+    const std::size_t base =
+        (static_cast<std::size_t>(py) * context.width + box.x0) * tab.num_samples;
+    for (std::size_t k = 0; k < count; k += lanes) {
+      const auto ox = hn::LoadU(di, tab.lane_ox.data() + k);
+      const auto oy = hn::LoadU(di, tab.lane_oy.data() + k);
+      auto m = hn::FirstN(di, count - k);
+      hn::Vec<decltype(di)> e[3];
+      for (int j = 0; j < 3; ++j) {
+        // Wraps modulo 2^32 on the way; the sum is the exact edge value.
+        e[j] = hn::Add(hn::Set(di, static_cast<std::int32_t>(row_e[j])),
+                       hn::Sub(hn::Mul(dx[j], oy), hn::Mul(dy[j], ox)));
+        m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), below));
+      }
+      if (hn::AllFalse(di, m)) continue;
+      const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), area);
+      const auto w2 = hn::Div(hn::ConvertTo(df, e[2]), area);
+      auto z = hn::Add(z0, hn::Add(hn::Mul(w1, dz1), hn::Mul(w2, dz2)));
+      z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
+      auto mf = hn::RebindMask(df, m);
+      if (context.depth_test) {
+        const auto old = hn::MaskedLoad(mf, df, vis.depth.data() + base + k);
+        mf = hn::And(mf, reversed ? hn::Gt(z, old) : hn::Lt(z, old));
+        if (hn::AllFalse(df, mf)) continue;
+      }
+      hn::BlendedStore(z, mf, df, vis.depth.data() + base + k);
+      const auto mu = hn::RebindMask(du, mf);
+      hn::BlendedStore(id, mu, du, vis.mesh_id.data() + base + k);
+      hn::BlendedStore(prim, mu, du, vis.prim_id.data() + base + k);
+      written += static_cast<std::int64_t>(hn::CountTrue(df, mf));
+    }
+    for (int j = 0; j < 3; ++j) row_e[j] += step[j];
+  }
+  return written;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace tessera::raster::detail
+HWY_AFTER_NAMESPACE();
+
+#endif  // include guard
