@@ -15,6 +15,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 #include <vector>
 
@@ -330,8 +331,9 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
                                       hn::Add(py, hn::Mul(y_fixed, unit)), e);
     LaneOut out;
     out.Spill(stored, m);
-    for (std::size_t j = 0; j < lanes; ++j) {
-      if (!out.Has(j)) continue;
+    // The covered lanes one by one (at most 8: one byte of mask bits).
+    for (unsigned bits = out.bits[0]; bits != 0; bits &= bits - 1) {
+      const auto j = static_cast<std::size_t>(std::countr_zero(bits));
       const std::size_t index = base + static_cast<std::size_t>(index_off[k + j]);
       const float depth = static_cast<float>(out.depth[j]);
       if (context.depth_test &&
