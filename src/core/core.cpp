@@ -191,6 +191,22 @@ void AdviseHugePages(void* data, std::size_t bytes) {
 #endif
 }
 
+}  // namespace
+
+void* AllocateHugePages(std::size_t bytes) {
+  const std::size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  void* data = ::operator new(rounded, std::align_val_t{kHugePageBytes});
+  AdviseHugePages(data, rounded);
+  return data;
+}
+
+void FreeHugePages(void* data, std::size_t bytes) noexcept {
+  const std::size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;
+  ::operator delete(data, rounded, std::align_val_t{kHugePageBytes});
+}
+
+namespace {
+
 // v.resize(n) without writing (SampleAllocator), keeping v's storage when it
 // is large enough (a renderer reusing its frame allocates nothing), else
 // freeing it before allocating the new one so that the peak is not old plus
@@ -199,8 +215,7 @@ template <typename T>
 void ResizeArray(SampleArray<T>& v, std::size_t n) {
   if (v.capacity() < n) {
     SampleArray<T>().swap(v);
-    v.reserve(n);
-    AdviseHugePages(v.data(), n * sizeof(T));
+    v.reserve(n);  // huge pages from SampleAllocator when large
   }
   v.resize(n);
 }

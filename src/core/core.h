@@ -89,14 +89,27 @@ inline constexpr std::uint32_t kNoHit = 0xFFFFFFFFu;
 /// writes it nor touches its pages: an engine that writes every sample itself
 /// (the tiled engine clears each tile while the tile is in cache) then pays
 /// the first touch once, in parallel, instead of a serial memset before it.
+/// Arrays of at least this many bytes are allocated on 2 MiB boundaries and
+/// in whole 2 MiB pages, advised as transparent huge pages (Linux): a fresh
+/// frame's first touch then faults 512 times less (docs/performance.md).
+inline constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
+void* AllocateHugePages(std::size_t bytes);
+void FreeHugePages(void* data, std::size_t bytes) noexcept;
+
 template <typename T>
 struct SampleAllocator {
   using value_type = T;
   SampleAllocator() = default;
   template <typename U>
   SampleAllocator(const SampleAllocator<U>&) noexcept {}  // NOLINT: rebinding is implicit
-  T* allocate(std::size_t n) { return std::allocator<T>().allocate(n); }
-  void deallocate(T* p, std::size_t n) noexcept { std::allocator<T>().deallocate(p, n); }
+  T* allocate(std::size_t n) {
+    if (n * sizeof(T) < kHugePageBytes) return std::allocator<T>().allocate(n);
+    return static_cast<T*>(AllocateHugePages(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n * sizeof(T) < kHugePageBytes) return std::allocator<T>().deallocate(p, n);
+    FreeHugePages(p, n * sizeof(T));
+  }
   template <typename U>
   void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U;
