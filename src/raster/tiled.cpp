@@ -14,6 +14,7 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -78,6 +79,9 @@ struct TiledWorkspace::State {
   std::vector<std::uint8_t> cleared;  // per tile: its samples were cleared this frame
   std::vector<float> hiz_farthest;    // per 8x8 block, with kCullOcclusion
   std::vector<std::uint8_t> hiz_dirty;
+  // Per worker: the vertex window a chunk's setup uses while it runs (a
+  // window per chunk of a pass would be megabytes of scratch to fault in).
+  std::vector<VertexWindow> windows;
 };
 
 TiledWorkspace::TiledWorkspace() : state_(std::make_unique<State>()) {}
@@ -91,6 +95,10 @@ std::size_t TiledWorkspace::bytes() const {
                   m.views.capacity() * sizeof(ChunkView) +
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
                   m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
+  for (const VertexWindow& w : m.windows) {
+    n += w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
+         w.screen.size() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) + w.used.capacity();
+  }
   for (const ChunkState& c : m.states) {
     n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
          c.batch.compact.capacity() * sizeof(CompactTriangle) + c.bins.bytes();
@@ -167,6 +175,10 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
       ChunkState& state = states[k];
       state.batch.triangles.clear();
       state.batch.compact.clear();
+      // The worker's window for the duration of this chunk's setup.
+      const auto slot = static_cast<std::size_t>(tbb::this_task_arena::current_thread_index());
+      VertexWindow* window = slot < f.memory->windows.size() ? &f.memory->windows[slot] : nullptr;
+      if (window) std::swap(state.batch.window, *window);
       try {
         const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
                                  &f.where[c.instance], &f.mvp[c.instance]};
@@ -174,6 +186,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
       } catch (...) {
         state.error = std::current_exception();
       }
+      if (window) std::swap(state.batch.window, *window);
     });
   }
   for (std::size_t k = 0; k < count; ++k) {  // the first error in submission order
@@ -429,6 +442,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
     stats.timings_ms[key] += 0.0;
   }
   const int threads = ResolveThreads(options.threads);
+  f.memory->windows.resize(static_cast<std::size_t>(threads));
   tbb::task_arena arena(threads);
   arena.execute([&] { RunFrame(f, out, stats); });
   stats.counts["threads"] = threads;
