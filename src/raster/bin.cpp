@@ -48,8 +48,8 @@ void RestoreBegins(std::vector<std::uint32_t>& begin) {
   begin[0] = 0;
 }
 
-template <class Record>
-void BinRecords(const TileGrid& grid, const std::vector<Record>& triangles, ChunkBins& bins) {
+template <class Records>
+void BinRecords(const TileGrid& grid, const Records& triangles, ChunkBins& bins) {
   const int num_tiles = grid.num_tiles();
   bins.tiles_x = grid.tiles_x;
   bins.begin.assign(static_cast<std::size_t>(num_tiles) + 1, 0);
@@ -102,7 +102,7 @@ void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& trian
   BinRecords(grid, triangles, bins);
 }
 
-void BinTriangles(const TileGrid& grid, const std::vector<CompactTriangle>& triangles,
+void BinTriangles(const TileGrid& grid, const CompactVector& triangles,
                   ChunkBins& bins) {
   BinRecords(grid, triangles, bins);
 }

@@ -69,9 +69,29 @@ struct ChunkState {
 
 }  // namespace
 
+// Compact records of this many chunks share one 2 MiB huge page.
+constexpr std::size_t kChunksPerHugePage =
+    kHugePageBytes / (kChunkTriangles * sizeof(CompactTriangle));
+static_assert(kChunksPerHugePage * kChunkTriangles * sizeof(CompactTriangle) == kHugePageBytes);
+
+// One huge page of compact-record slices (raw storage: the chunks' vectors
+// construct their records in it).
+struct RecordPage {
+  void* data = AllocateHugePages(kHugePageBytes);
+  RecordPage() = default;
+  RecordPage(const RecordPage&) = delete;
+  RecordPage& operator=(const RecordPage&) = delete;
+  ~RecordPage() { FreeHugePages(data, kHugePageBytes); }
+  CompactTriangle* Slice(std::size_t i) const {
+    return static_cast<CompactTriangle*>(data) + i * kChunkTriangles;
+  }
+};
+
 // The frame memory a renderer keeps: every vector is cleared or assigned per
 // frame, keeping its capacity.
 struct TiledWorkspace::State {
+  // Declared before `states`, whose compact vectors live in them.
+  std::vector<std::unique_ptr<RecordPage>> record_pages;
   std::vector<Chunk> chunks;
   std::vector<ChunkState> states;   // per chunk of the largest pass so far
   std::vector<ChunkView> views;     // the current pass's chunks, as tiles read them
@@ -82,6 +102,7 @@ struct TiledWorkspace::State {
   // Per worker: the vertex window a chunk's setup uses while it runs (a
   // window per chunk of a pass would be megabytes of scratch to fault in).
   std::vector<VertexWindow> windows;
+  std::vector<std::vector<TileSpan>> spans;  // per worker: the binning's scratch
 };
 
 TiledWorkspace::TiledWorkspace() : state_(std::make_unique<State>()) {}
@@ -91,17 +112,21 @@ TiledWorkspace& TiledWorkspace::operator=(TiledWorkspace&&) noexcept = default;
 
 std::size_t TiledWorkspace::bytes() const {
   const State& m = *state_;
-  std::size_t n = m.chunks.capacity() * sizeof(Chunk) + m.states.capacity() * sizeof(ChunkState) +
+  std::size_t n = m.record_pages.size() * kHugePageBytes + m.chunks.capacity() * sizeof(Chunk) +
+                  m.states.capacity() * sizeof(ChunkState) +
                   m.views.capacity() * sizeof(ChunkView) +
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
                   m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
+  for (const std::vector<TileSpan>& spans : m.spans) n += spans.capacity() * sizeof(TileSpan);
   for (const VertexWindow& w : m.windows) {
     n += w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
          w.screen.size() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) + w.used.capacity();
   }
   for (const ChunkState& c : m.states) {
+    // Compact records in a record page are counted with the page.
+    const bool in_page = c.batch.compact.data() == c.batch.compact.get_allocator().slice;
     n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
-         c.batch.compact.capacity() * sizeof(CompactTriangle) + c.bins.bytes();
+         (in_page ? 0 : c.batch.compact.capacity() * sizeof(CompactTriangle)) + c.bins.bytes();
   }
   return n;
 }
@@ -195,11 +220,18 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
   ScopedTimer timer(stats, "raster.bin");
   tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
     const SetupBatch& batch = states[k].batch;
+    // The bins' scratch (each triangle's tile span) is the worker's, as the
+    // vertex window is.
+    ChunkBins& bins = states[k].bins;
+    const auto slot = static_cast<std::size_t>(tbb::this_task_arena::current_thread_index());
+    std::vector<TileSpan>* spans = slot < f.memory->spans.size() ? &f.memory->spans[slot] : nullptr;
+    if (spans) std::swap(bins.rects, *spans);
     if (f.context.compact) {
-      BinTriangles(f.grid, batch.compact, states[k].bins);
+      BinTriangles(f.grid, batch.compact, bins);
     } else {
-      BinTriangles(f.grid, batch.triangles, states[k].bins);
+      BinTriangles(f.grid, batch.triangles, bins);
     }
+    if (spans) std::swap(bins.rects, *spans);
   });
 }
 
@@ -337,8 +369,17 @@ void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stat
     while (states.size() < count) {
       // One piece per triangle unless clipping fans it: no regrowth (and no
       // copying of the pieces) in the common case.
+      const std::size_t index = states.size();
       SetupBatch& batch = states.emplace_back().batch;
       if (f.context.compact) {
+        // The chunk's records in its slice of a huge page (fresh frames fault
+        // them in 512 times faster than 4 KiB pages).
+        std::vector<std::unique_ptr<RecordPage>>& pages = f.memory->record_pages;
+        if (index / kChunksPerHugePage >= pages.size()) {
+          pages.push_back(std::make_unique<RecordPage>());
+        }
+        batch.compact = CompactVector(SliceAllocator<CompactTriangle>(
+            pages[index / kChunksPerHugePage]->Slice(index % kChunksPerHugePage), kChunkTriangles));
         batch.compact.reserve(kChunkTriangles);
       } else {
         batch.triangles.reserve(kChunkTriangles);
@@ -443,6 +484,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   }
   const int threads = ResolveThreads(options.threads);
   f.memory->windows.resize(static_cast<std::size_t>(threads));
+  f.memory->spans.resize(static_cast<std::size_t>(threads));
   tbb::task_arena arena(threads);
   arena.execute([&] { RunFrame(f, out, stats); });
   stats.counts["threads"] = threads;

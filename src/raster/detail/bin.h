@@ -81,7 +81,7 @@ struct ChunkBins {
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins);
 /// The same for compact records (indices into them).
-void BinTriangles(const TileGrid& grid, const std::vector<CompactTriangle>& triangles,
+void BinTriangles(const TileGrid& grid, const CompactVector& triangles,
                   ChunkBins& bins);
 
 /// One tile's bin of one chunk in replay order: the two-way merge of the

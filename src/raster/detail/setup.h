@@ -24,6 +24,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <type_traits>
 #include <vector>
 
 #include "core/core.h"
@@ -222,11 +224,42 @@ struct VertexWindow {
 inline constexpr std::size_t kWindowSlotsPerCorner = 2;
 
 /// Output of setting up a batch of triangles, with reusable scratch storage.
+/// The allocator of a batch's compact records: its first buffer may be a
+/// slice of an arena that the batch's owner keeps (the tiled engine packs a
+/// pass's chunks into 2 MiB huge pages, so that a fresh frame faults them in
+/// 512 times faster); any request the slice cannot hold, and a
+/// default-constructed allocator, use the heap.
+template <typename T>
+struct SliceAllocator {
+  using value_type = T;
+  using propagate_on_container_move_assignment = std::true_type;
+  using propagate_on_container_swap = std::true_type;
+  T* slice = nullptr;
+  std::size_t capacity = 0;
+
+  SliceAllocator() = default;
+  SliceAllocator(T* s, std::size_t c) noexcept : slice(s), capacity(c) {}
+  template <typename U>
+  SliceAllocator(const SliceAllocator<U>&) noexcept {}  // NOLINT: a rebound one has no slice
+  T* allocate(std::size_t n) {
+    return slice && n <= capacity ? slice : std::allocator<T>().allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (p != slice) std::allocator<T>().deallocate(p, n);
+  }
+  friend bool operator==(const SliceAllocator& a, const SliceAllocator& b) {
+    return a.slice == b.slice;
+  }
+};
+
+/// A batch's compact records.
+using CompactVector = std::vector<CompactTriangle, SliceAllocator<CompactTriangle>>;
+
 struct SetupBatch {
   /// The records, or with SetupContext::compact the full records that the
   /// compact ones point to (CompactTriangle::full).
   std::vector<RasterTriangle> triangles;
-  std::vector<CompactTriangle> compact;  ///< with SetupContext::compact
+  CompactVector compact;  ///< with SetupContext::compact
   SetupCounts counts;
   std::vector<geometry::ClipVertex> polygon, scratch;
   VertexWindow window;
