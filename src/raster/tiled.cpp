@@ -11,6 +11,7 @@
 // Under the fast contract (and without the hierarchical depth test, which
 // reads the exact plane) setup stores one-line compact records.
 #include <algorithm>
+#include <chrono>
 #include <exception>
 #include <memory>
 #include <string>
@@ -103,6 +104,7 @@ struct TiledWorkspace::State {
   // window per chunk of a pass would be megabytes of scratch to fault in).
   std::vector<VertexWindow> windows;
   std::vector<std::vector<TileSpan>> spans;  // per worker: the binning's scratch
+  std::vector<double> bin_ms;                 // per worker: binning time of a pass
 };
 
 TiledWorkspace::TiledWorkspace() : state_(std::make_unique<State>()) {}
@@ -145,6 +147,7 @@ struct Frame {
   std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
   std::vector<glm::dmat4> mvp;                // per instance
   std::exception_ptr instance_error;          // first invalid instance, deferred
+  int threads = 1;                            // workers of the frame's arena
 };
 
 void ValidateTiledOptions(const scene::Scene& scene, const RenderOptions& options) {
@@ -191,48 +194,64 @@ void ComposeMatrices(Frame& f) {
 }
 
 // Sets up and bins chunks [first, first + count) into states[0, count).
+// Bins chunk k's records into its bins, with the worker's tile-span scratch.
+void BinChunk(const Frame& f, ChunkState& state, std::size_t slot) {
+  ChunkBins& bins = state.bins;
+  std::vector<TileSpan>* spans = slot < f.memory->spans.size() ? &f.memory->spans[slot] : nullptr;
+  if (spans) std::swap(bins.rects, *spans);
+  if (f.context.compact) {
+    BinTriangles(f.grid, state.batch.compact, bins);
+  } else {
+    BinTriangles(f.grid, state.batch.triangles, bins);
+  }
+  if (spans) std::swap(bins.rects, *spans);
+}
+
+// Sets up and bins chunks [first, first + count) into states[0, count): one
+// task per chunk does both, so the records are binned while they are still
+// in the worker's cache. The stats split the loop's time: raster.bin gets
+// the binning's CPU time over the workers, raster.setup the rest.
 void SetupPass(const Frame& f, std::size_t first, std::size_t count,
                std::vector<ChunkState>& states, Stats& stats) {
-  {
-    ScopedTimer timer(stats, "raster.setup");
-    tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
-      const Chunk& c = f.memory->chunks[first + k];
-      ChunkState& state = states[k];
-      state.batch.triangles.clear();
-      state.batch.compact.clear();
-      // The worker's window for the duration of this chunk's setup.
-      const auto slot = static_cast<std::size_t>(tbb::this_task_arena::current_thread_index());
-      VertexWindow* window = slot < f.memory->windows.size() ? &f.memory->windows[slot] : nullptr;
-      if (window) std::swap(state.batch.window, *window);
-      try {
-        const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
-                                 &f.where[c.instance], &f.mvp[c.instance]};
-        SetupTriangles(f.context, source, state.batch);
-      } catch (...) {
-        state.error = std::current_exception();
-      }
-      if (window) std::swap(state.batch.window, *window);
-    });
-  }
+  std::vector<double>& bin_ms = f.memory->bin_ms;
+  bin_ms.assign(f.memory->windows.size() + 1, 0.0);
+  const auto start = std::chrono::steady_clock::now();
+  tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
+    const Chunk& c = f.memory->chunks[first + k];
+    ChunkState& state = states[k];
+    state.batch.triangles.clear();
+    state.batch.compact.clear();
+    // The worker's scratch for the duration of this chunk: its vertex
+    // window and its tile spans.
+    const auto slot = std::min(static_cast<std::size_t>(tbb::this_task_arena::current_thread_index()),
+                               f.memory->windows.size());
+    VertexWindow* window = slot < f.memory->windows.size() ? &f.memory->windows[slot] : nullptr;
+    if (window) std::swap(state.batch.window, *window);
+    try {
+      const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
+                               &f.where[c.instance], &f.mvp[c.instance]};
+      SetupTriangles(f.context, source, state.batch);
+    } catch (...) {
+      state.error = std::current_exception();
+    }
+    if (window) std::swap(state.batch.window, *window);
+    if (state.error) return;
+    const auto bin_start = std::chrono::steady_clock::now();
+    BinChunk(f, state, slot);
+    bin_ms[slot] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                              bin_start)
+                        .count();
+  });
+  const double loop_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  double bin_cpu_ms = 0.0;
+  for (const double ms : bin_ms) bin_cpu_ms += ms;
+  const double bin_share = std::min(loop_ms, bin_cpu_ms / static_cast<double>(f.threads));
+  stats.timings_ms["raster.bin"] += bin_share;
+  stats.timings_ms["raster.setup"] += loop_ms - bin_share;
   for (std::size_t k = 0; k < count; ++k) {  // the first error in submission order
     if (states[k].error) std::rethrow_exception(states[k].error);
   }
-  ScopedTimer timer(stats, "raster.bin");
-  tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
-    const SetupBatch& batch = states[k].batch;
-    // The bins' scratch (each triangle's tile span) is the worker's, as the
-    // vertex window is.
-    ChunkBins& bins = states[k].bins;
-    const auto slot = static_cast<std::size_t>(tbb::this_task_arena::current_thread_index());
-    std::vector<TileSpan>* spans = slot < f.memory->spans.size() ? &f.memory->spans[slot] : nullptr;
-    if (spans) std::swap(bins.rects, *spans);
-    if (f.context.compact) {
-      BinTriangles(f.grid, batch.compact, bins);
-    } else {
-      BinTriangles(f.grid, batch.triangles, bins);
-    }
-    if (spans) std::swap(bins.rects, *spans);
-  });
 }
 
 // A tile's pixel rectangle (inclusive, clipped by the viewport).
@@ -483,6 +502,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
     stats.timings_ms[key] += 0.0;
   }
   const int threads = ResolveThreads(options.threads);
+  f.threads = threads;
   f.memory->windows.resize(static_cast<std::size_t>(threads));
   f.memory->spans.resize(static_cast<std::size_t>(threads));
   tbb::task_arena arena(threads);
