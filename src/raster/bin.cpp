@@ -11,6 +11,10 @@ namespace tessera::raster::detail {
 TileGrid MakeTileGrid(int width, int height, int tile_px) {
   TileGrid grid;
   grid.tile_px = tile_px;
+  grid.tile_shift = -1;
+  for (int shift = 0; shift < 31; ++shift) {
+    if (tile_px == 1 << shift) grid.tile_shift = shift;
+  }
   grid.tiles_x = (width + tile_px - 1) / tile_px;
   grid.tiles_y = (height + tile_px - 1) / tile_px;
   grid.width = width;
@@ -25,8 +29,8 @@ template <class Record>
 TileSpan TilesOf(const TileGrid& grid, const Record& t) {
   const int px_min = t.px_min, px_max = t.px_max, py_min = t.py_min, py_max = t.py_max;
   if (px_min > px_max || py_min > py_max) return TileSpan{};  // box clamped away
-  return TileSpan{px_min / grid.tile_px, px_max / grid.tile_px, py_min / grid.tile_px,
-                  py_max / grid.tile_px};
+  return TileSpan{grid.TileOf(px_min), grid.TileOf(px_max), grid.TileOf(py_min),
+                  grid.TileOf(py_max)};
 }
 
 bool IsLarge(const TileGrid& grid, const TileSpan& r) {

@@ -18,12 +18,16 @@ namespace tessera::raster::detail {
 /// column are clipped by the viewport.
 struct TileGrid {
   int tile_px = 64;
+  int tile_shift = 6;  ///< log2(tile_px) when that is a power of two, else -1
   int tiles_x = 0;
   int tiles_y = 0;
   int width = 0;
   int height = 0;
 
   int num_tiles() const { return tiles_x * tiles_y; }
+  /// The tile row or column of a pixel coordinate (>= 0): a shift for the
+  /// usual power-of-two sizes, which binning does four times per triangle.
+  int TileOf(int px) const { return tile_shift >= 0 ? px >> tile_shift : px / tile_px; }
 };
 
 TileGrid MakeTileGrid(int width, int height, int tile_px);
