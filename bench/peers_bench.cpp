@@ -2,11 +2,13 @@
 // 1920×1080 pixel centres: tessera (each Engine value, through api::Renderer),
 // Embree primary rays (truth::Tracer: rtcIntersect16, coherent context; BVH
 // build timed on its own) and Mesa llvmpipe (OpenGL, upload excluded). Each
-// runs depth-only and with flat shading, at 1 and 2 threads.
+// runs depth-only and with flat shading, at 1 and 2 threads. Back faces
+// are culled on the closed meshes, by tessera and llvmpipe alike.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -59,11 +61,22 @@ std::int64_t ReferenceCoverage(const std::string& workload) {
   return it->second;
 }
 
+// The cull set of a workload's frames: TESSERA_BENCH_CULL when it is set;
+// else the protocol of the engine's targets (docs/performance.md): back
+// faces culled on the closed meshes (sphere, terrain seen from above),
+// nothing on the soup, whose triangles face both ways. llvmpipe culls the
+// back faces exactly when tessera does.
+std::uint32_t WorkloadCull(const std::string& workload) {
+  const char* env = std::getenv("TESSERA_BENCH_CULL");
+  if (env != nullptr && *env != '\0') return bench::CullSet();
+  return workload.rfind("soup", 0) == 0 ? kCullNone : kCullBackface;
+}
+
 RenderOptions Options(const benchmark::State& state, Engine engine) {
   RenderOptions options;
   options.engine = engine;
   options.threads = static_cast<int>(state.range(1));
-  options.cull = bench::CullSet();
+  options.cull = WorkloadCull(WorkloadName(state));
   return options;
 }
 
@@ -120,6 +133,7 @@ void RunTessera(benchmark::State& state, Engine engine) {
   const auto threads = stats.counts.find("threads");
   state.counters["threads_used"] =
       threads == stats.counts.end() ? 0.0 : static_cast<double>(threads->second);
+  state.counters["cull_backface"] = (Options(state, engine).cull & kCullBackface) ? 1.0 : 0.0;
   const auto rasterized = stats.counts.find("triangles.rasterized");
   state.counters["rasterized"] =
       rasterized == stats.counts.end() ? 0.0 : static_cast<double>(rasterized->second);
@@ -205,8 +219,10 @@ void BM_Llvmpipe_Frame(benchmark::State& state) {
   bench::LlvmpipeContext& gl = Llvmpipe(static_cast<int>(state.range(1)), WorkloadName(state));
   const auto shading = state.range(2) != 0 ? bench::GlShading::kFlat
                                            : bench::GlShading::kDepthOnly;
-  gl.DrawFrame(shading);  // warm-up: shader compilation happens on first use
-  for (auto _ : state) gl.DrawFrame(shading);
+  const bool cull_back = (WorkloadCull(WorkloadName(state)) & kCullBackface) != 0;
+  gl.DrawFrame(shading, cull_back);  // warm-up: shader compilation happens on first use
+  for (auto _ : state) gl.DrawFrame(shading, cull_back);
+  state.counters["cull_backface"] = cull_back ? 1.0 : 0.0;
   const std::int64_t covered = gl.CountCoveredPixels();
   Finish(state, s, gl.renderer(), covered);
   state.counters["process_threads"] = ProcessThreads();

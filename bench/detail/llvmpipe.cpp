@@ -216,8 +216,16 @@ void LlvmpipeContext::Upload(const scene::Scene& scene) {
   glFinish();
 }
 
-void LlvmpipeContext::DrawFrame(GlShading shading) {
+void LlvmpipeContext::DrawFrame(GlShading shading, bool cull_back_faces) {
   Impl& g = *impl_;
+  // Counter-clockwise front faces in window space (GL's default), as
+  // tessera's default front face.
+  if (cull_back_faces) {
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+  } else {
+    glDisable(GL_CULL_FACE);
+  }
   const bool flat = shading == GlShading::kFlat;
   const GLuint program = flat ? g.flat_program : g.depth_program;
   glUseProgram(program);

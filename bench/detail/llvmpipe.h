@@ -34,7 +34,7 @@ class LlvmpipeContext {
   /// part of the view-projection) and replaces any previous one.
   void Upload(const scene::Scene& scene);
   /// One timed frame: clear, draw the uploaded mesh, glFinish.
-  void DrawFrame(GlShading shading);
+  void DrawFrame(GlShading shading, bool cull_back_faces = false);
   /// Pixels whose depth is nearer than the far plane after the last frame
   /// (reads the depth buffer back; not part of the timed frame).
   std::int64_t CountCoveredPixels();
