@@ -15,7 +15,8 @@ import sys
 
 UNIT_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 SHADING = {0: "depth", 1: "flat"}
-STAGES = ("raster_vertex", "raster_setup", "raster_bin", "raster_tiles", "shade")
+STAGES = ("raster_vertex", "raster_frontend", "raster_bin", "raster_backend", "raster_other",
+          "shade")
 PEER_NAME = re.compile(r"BM_(\w+)/mesh:(\d+)/threads:(\d+)/shade:(\d+)")
 DROP = re.compile(r"^(real_time|min_time:.*|repeats:.*|iterations:.*)$")
 CULL_ORDER = ["none", "frustum", "frustum+backface", "frustum+backface+small",
@@ -127,6 +128,12 @@ def load_runs(path):
                   and not b.get("error_occurred")]
     for b in chosen:
         parse_name(b)
+        # Runs from before the stages were renamed (setup -> frontend,
+        # tiles -> backend) read under the new names.
+        for old, new in (("raster_setup_ms", "raster_frontend_ms"),
+                         ("raster_tiles_ms", "raster_backend_ms")):
+            if old in b and new not in b:
+                b[new] = b[old]
     return data.get("context", {}), chosen
 
 

@@ -212,12 +212,12 @@ def scaling_section(data):
             best[w] = min(best.get(w, 1e300), bd.ms(b))
         rows = [[b["pos"][0], b["params"]["tile"], b["params"]["threads"], fmt(bd.ms(b)),
                  fmt(bd.ms(b) / best[b["pos"][0]], 2), fmt(b.get("raster_bin_ms"), 1),
-                 fmt(b.get("raster_tiles_ms"), 1)]
+                 fmt(b.get("raster_backend_ms"), 1)]
                 for b in sorted(runs, key=lambda b: (b["pos"][0], int(b["params"]["tile"])))]
         out += ["## Tile size (raster_bench)", "", "Time relative to the best tile size of the "
                 "workload (1.00 = best).", ""]
         out += table(["workload", "tile px", "threads", "ms", "vs best", "raster.bin ms",
-                      "raster.tiles ms"], rows)
+                      "raster.backend ms"], rows)
     return out
 
 

@@ -23,7 +23,9 @@ namespace tessera::raster {
 ///   triangles.input, triangles.culled.frustum, triangles.culled.backface,
 ///   triangles.culled.zero_area, triangles.culled.small, triangles.clipped,
 ///   triangles.rasterized, samples.written (depth test passed)
-/// and times `stats.timings_ms` raster.vertex, raster.setup, raster.tiles.
+/// and times `stats.timings_ms` raster.vertex (the vertex stage, inside
+/// setup), raster.frontend (the rest of setup), raster.backend (the sample
+/// loop).
 /// Each input triangle has exactly one fate (input = cluster_frustum +
 /// cluster_cone + frustum + backface + zero_area + small + rasterized, the
 /// cluster counts being triangles.culled.cluster_* of whole clusters dropped
@@ -48,7 +50,11 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// one per tile a small triangle's box touches) and bins.large (triangles
 /// whose box spans more than 16 tiles and a quarter of a tile row, binned
 /// once per tile row instead;
-/// both depend on tile_px), times raster.bin, sets counts.threads and
+/// both depend on tile_px), times raster.vertex, raster.frontend and
+/// raster.bin (shares of the per-chunk setup-and-bin loop, by CPU time over
+/// the workers), raster.backend (the tile stage) and raster.other (the rest
+/// of the frame: cluster culling, planning, clearing untouched tiles), sets
+/// counts.threads and
 /// stats.info engine=tiled, isa=<SIMD target that ran>. kCullOcclusion is
 /// conservative: the output is the same with or without it.
 /// options.threads workers (0: all hardware threads) run in a task arena of

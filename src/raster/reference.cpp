@@ -34,10 +34,8 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
                                        &context.sample_y, options.depth_test,
                                        options.precision};
   const glm::dmat4 view_projection = detail::ViewProjection(scene, options);
-  for (const char* key : {"raster.vertex", "raster.setup", "raster.tiles"}) {
-    // Reported even for an empty scene; raster.vertex stays 0: setup
-    // transforms each batch's vertices (its time is in raster.setup).
-    stats.timings_ms[key] += 0.0;
+  for (const char* key : {"raster.vertex", "raster.frontend", "raster.backend"}) {
+    stats.timings_ms[key] += 0.0;  // reported even for an empty scene
   }
   detail::SetupBatch batch;
   batch.triangles.reserve(kBatchTriangles);  // one piece per unclipped triangle
@@ -54,12 +52,17 @@ void RasterizeFrame(const scene::Scene& scene, const RenderOptions& options,
       for (std::size_t begin = range.begin; begin < range.end; begin += kBatchTriangles) {
         batch.triangles.clear();
         {
-          ScopedTimer timer(stats, "raster.setup");
+          // The batch's vertex stage is timed inside setup: raster.vertex,
+          // and raster.frontend the rest.
+          batch.vertex_ms = 0.0;
+          ScopedTimer timer(stats, "raster.frontend");
           const std::size_t end = std::min(range.end, begin + kBatchTriangles);
           const detail::SetupSource source{&mesh, nullptr, begin, end, &instance_where, &mvp};
           detail::SetupTriangles(context, source, batch);
         }
-        ScopedTimer timer(stats, "raster.tiles");
+        stats.timings_ms["raster.vertex"] += batch.vertex_ms;
+        stats.timings_ms["raster.frontend"] -= batch.vertex_ms;
+        ScopedTimer timer(stats, "raster.backend");
         for (const detail::RasterTriangle& t : batch.triangles) {
           written += detail::RasterizeTriangle(t, static_cast<std::uint32_t>(i),
                                                sample_context, targets);

@@ -3,6 +3,7 @@
 // counts each input triangle once by its fate. The sample loop (tile.cpp)
 // consumes them; nothing here touches the visibility buffer.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -337,7 +338,11 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
     view.clip = source.vertices;
     view.num_vertices = source.vertices->x.size();
   } else {
+    const auto start = std::chrono::steady_clock::now();
     view = PrepareWindow(context, source, batch.window);
+    batch.vertex_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+            .count();
   }
   const ClipSpaceVertices& vertices = *view.clip;
   // Packet setup needs the cached screen positions (and slots that fit the

@@ -37,6 +37,11 @@ namespace {
 
 using namespace detail;  // NOLINT: this file composes the detail stages
 
+// The stages the frame's stats time (docs/performance.md): each is
+// reported even for an empty scene, and raster.other takes the rest.
+constexpr const char* kStageKeys[] = {"raster.vertex", "raster.frontend", "raster.bin",
+                                      "raster.backend"};
+
 // Triangles per chunk: enough to amortize a task and a bin array (one
 // uint32 per tile), few enough that a frame has many chunks to balance.
 constexpr std::size_t kChunkTriangles = 4096;
@@ -105,6 +110,7 @@ struct TiledWorkspace::State {
   std::vector<VertexWindow> windows;
   std::vector<std::vector<TileSpan>> spans;  // per worker: the binning's scratch
   std::vector<double> bin_ms;                 // per worker: binning time of a pass
+  std::vector<double> vertex_ms;              // per worker: vertex-stage time of a pass
 };
 
 TiledWorkspace::TiledWorkspace() : state_(std::make_unique<State>()) {}
@@ -209,12 +215,15 @@ void BinChunk(const Frame& f, ChunkState& state, std::size_t slot) {
 
 // Sets up and bins chunks [first, first + count) into states[0, count): one
 // task per chunk does both, so the records are binned while they are still
-// in the worker's cache. The stats split the loop's time: raster.bin gets
-// the binning's CPU time over the workers, raster.setup the rest.
+// in the worker's cache. The stats split the loop's time by CPU time:
+// raster.vertex and raster.bin get the vertex stage's and the binning's CPU
+// time over the workers, raster.frontend the rest.
 void SetupPass(const Frame& f, std::size_t first, std::size_t count,
                std::vector<ChunkState>& states, Stats& stats) {
   std::vector<double>& bin_ms = f.memory->bin_ms;
+  std::vector<double>& vertex_ms = f.memory->vertex_ms;
   bin_ms.assign(f.memory->windows.size() + 1, 0.0);
+  vertex_ms.assign(f.memory->windows.size() + 1, 0.0);
   const auto start = std::chrono::steady_clock::now();
   tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
     const Chunk& c = f.memory->chunks[first + k];
@@ -227,6 +236,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
                                f.memory->windows.size());
     VertexWindow* window = slot < f.memory->windows.size() ? &f.memory->windows[slot] : nullptr;
     if (window) std::swap(state.batch.window, *window);
+    state.batch.vertex_ms = 0.0;
     try {
       const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
                                &f.where[c.instance], &f.mvp[c.instance]};
@@ -235,6 +245,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
       state.error = std::current_exception();
     }
     if (window) std::swap(state.batch.window, *window);
+    vertex_ms[slot] += state.batch.vertex_ms;
     if (state.error) return;
     const auto bin_start = std::chrono::steady_clock::now();
     BinChunk(f, state, slot);
@@ -244,11 +255,15 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
   });
   const double loop_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  double bin_cpu_ms = 0.0;
+  double bin_cpu_ms = 0.0, vertex_cpu_ms = 0.0;
   for (const double ms : bin_ms) bin_cpu_ms += ms;
-  const double bin_share = std::min(loop_ms, bin_cpu_ms / static_cast<double>(f.threads));
+  for (const double ms : vertex_ms) vertex_cpu_ms += ms;
+  const double workers = static_cast<double>(f.threads);
+  const double bin_share = std::min(loop_ms, bin_cpu_ms / workers);
+  const double vertex_share = std::min(loop_ms - bin_share, vertex_cpu_ms / workers);
+  stats.timings_ms["raster.vertex"] += vertex_share;
   stats.timings_ms["raster.bin"] += bin_share;
-  stats.timings_ms["raster.setup"] += loop_ms - bin_share;
+  stats.timings_ms["raster.frontend"] += loop_ms - bin_share - vertex_share;
   for (std::size_t k = 0; k < count; ++k) {  // the first error in submission order
     if (states[k].error) std::rethrow_exception(states[k].error);
   }
@@ -294,7 +309,7 @@ void ClearUnvisitedTiles(const Frame& f, VisibilityBuffer& out) {
 // visit clears its samples.
 void TilePass(Frame& f, std::size_t first, std::size_t count,
               const std::vector<ChunkState>& states, VisibilityBuffer& out, Stats& stats) {
-  ScopedTimer timer(stats, "raster.tiles");
+  ScopedTimer timer(stats, "raster.backend");
   if (!f.kernel.tables) {
     f.kernel.tables = std::make_shared<const TileTables>(MakeTileTables(f.sample_context));
   }
@@ -430,7 +445,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
     throw;
   }
   {
-    ScopedTimer timer(stats, "raster.tiles");
+    ScopedTimer timer(stats, "raster.backend");
     ClearUnvisitedTiles(f, out);
   }
   if (f.instance_error) std::rethrow_exception(f.instance_error);
@@ -496,17 +511,23 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
     // Sized, not cleared: the tiles clear their own samples (RunFrame).
     out.Resize(scene.width, scene.height, pattern, options.depth, /*with_barycentrics=*/false);
   });
-  for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
-    // Reported even for an empty scene; raster.vertex stays 0: setup
-    // transforms each chunk's vertices (its time is in raster.setup).
-    stats.timings_ms[key] += 0.0;
-  }
+  for (const char* key : kStageKeys) stats.timings_ms[key] += 0.0;  // even for an empty scene
+  double stages_before = 0.0;
+  for (const char* key : kStageKeys) stages_before += stats.timings_ms[key];
+  const auto start = std::chrono::steady_clock::now();
   const int threads = ResolveThreads(options.threads);
   f.threads = threads;
   f.memory->windows.resize(static_cast<std::size_t>(threads));
   f.memory->spans.resize(static_cast<std::size_t>(threads));
   tbb::task_arena arena(threads);
   arena.execute([&] { RunFrame(f, out, stats); });
+  // raster.other: the frame's raster time outside the four stages (clusters,
+  // planning, the clear of tiles no triangle touched, counters).
+  double stages_after = 0.0;
+  for (const char* key : kStageKeys) stages_after += stats.timings_ms[key];
+  const double total =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  stats.timings_ms["raster.other"] += std::max(0.0, total - (stages_after - stages_before));
   stats.counts["threads"] = threads;
   stats.info["engine"] = "tiled";
   stats.info["isa"] = f.kernel.name;

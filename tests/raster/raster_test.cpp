@@ -100,7 +100,7 @@ TEST(Raster, CullCountersByFate) {
   EXPECT_GT(stats.counts["samples.written"], 0);
   EXPECT_EQ(stats.info["engine"], "reference");
   EXPECT_EQ(stats.info["isa"], "scalar");
-  for (const char* key : {"raster.vertex", "raster.setup", "raster.tiles"}) {
+  for (const char* key : {"raster.vertex", "raster.frontend", "raster.backend"}) {
     EXPECT_EQ(stats.timings_ms.count(key), 1u) << key;
   }
   ExpectFatesSumToInput(stats);

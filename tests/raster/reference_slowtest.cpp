@@ -71,9 +71,9 @@ TEST(RasterSlow, MillionTriangleSphereAt1080pIsWatertight) {
   RasterizeReference(s, options, SamplePattern::Center(), vis, stats);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("1M-triangle sphere at 1080p: %.2f s (vertex %.0f, setup %.0f, tiles %.0f ms)\n",
-              seconds, stats.timings_ms["raster.vertex"], stats.timings_ms["raster.setup"],
-              stats.timings_ms["raster.tiles"]);
+  std::printf("1M-triangle sphere at 1080p: %.2f s (vertex %.0f, front end %.0f, back end %.0f ms)\n",
+              seconds, stats.timings_ms["raster.vertex"], stats.timings_ms["raster.frontend"],
+              stats.timings_ms["raster.backend"]);
   EXPECT_EQ(stats.counts["triangles.input"], triangles);
   EXPECT_EQ(stats.counts["triangles.input"],
             stats.counts["triangles.culled.frustum"] + stats.counts["triangles.culled.backface"] +

@@ -65,7 +65,7 @@ TEST(RasterTiled, MatchesReferenceForEveryThreadCountAndTileSize) {
       EXPECT_GT(stats.counts.at("blocks.partial"), 0);
       EXPECT_GT(stats.counts.at("blocks.full"), 0);
       EXPECT_GT(stats.counts.at("blocks.rejected"), 0);
-      for (const char* key : {"raster.vertex", "raster.setup", "raster.bin", "raster.tiles"}) {
+      for (const char* key : {"raster.vertex", "raster.frontend", "raster.bin", "raster.backend", "raster.other"}) {
         EXPECT_EQ(stats.timings_ms.count(key), 1u) << key;
       }
     }

@@ -263,6 +263,9 @@ struct SetupBatch {
   SetupCounts counts;
   std::vector<geometry::ClipVertex> polygon, scratch;
   VertexWindow window;
+  /// Milliseconds SetupTriangles spent in the vertex stage (transforming
+  /// and projecting its windows), added up: the stats' raster.vertex.
+  double vertex_ms = 0.0;
 };
 
 /// Where a batch comes from: triangles [begin, end) of `mesh`. Either the
