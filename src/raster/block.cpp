@@ -56,6 +56,9 @@ TileTables MakeTileTables(const SampleContext& context) {
   tab.small_fx.assign(small_entries, 0.0);
   tab.small_fy.assign(small_entries, 0.0);
   tab.small_index.assign(small_entries, 0);
+  tab.small_fx32.assign(small_entries, 0);
+  tab.small_fy32.assign(small_entries, 0);
+  tab.small_index32.assign(small_entries, 0);
   for (int w = 1; w <= kDirectSamples; ++w) {
     const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
     for (int k = 0; k < kDirectSamples; ++k) {
@@ -67,6 +70,11 @@ TileTables MakeTileTables(const SampleContext& context) {
           SampleToFixed(row, (*context.sample_y)[s], bits));
       tab.small_index[first + k] =
           (static_cast<std::int64_t>(row) * context.width + col) * num_samples + s;
+      // Offsets below 2^20, indices below 16 rows of 65536 pixels of 64
+      // samples (2^26): exact in int32.
+      tab.small_fx32[first + k] = static_cast<std::int32_t>(tab.small_fx[first + k]);
+      tab.small_fy32[first + k] = static_cast<std::int32_t>(tab.small_fy[first + k]);
+      tab.small_index32[first + k] = static_cast<std::int32_t>(tab.small_index[first + k]);
     }
   }
   return tab;

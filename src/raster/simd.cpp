@@ -483,7 +483,13 @@ void SmallTriangle(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
     ++counts.direct_rejected_hiz;
     return;
   }
-  const std::int64_t written = RasterizeSmall(t, mesh_id, input, box);
+  // The int32 lanes where the fast contract and a float format allow them.
+  const bool int32 = UsesFastDepth(t, input.context->precision) &&
+                     input.tables->depth_bits == 0 &&
+                     SmallExtentFitsInt32(t, input.context->subpixel_bits);
+  counts.direct32 += int32;
+  const std::int64_t written = int32 ? RasterizeSmall32(t, mesh_id, input, box)
+                                     : RasterizeSmall(t, mesh_id, input, box);
   if (written > 0 && hiz.dirty != nullptr) MarkDirty(hiz, box);
   counts.written += written;
 }
@@ -621,6 +627,7 @@ void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
   tile_counts.narrow += counts.narrow;
   tile_counts.narrow_rejected_hiz += counts.narrow_rejected_hiz;
   tile_counts.rows32 += counts.rows32;
+  tile_counts.direct32 += counts.direct32;
   tile_counts.blocks_rejected_hiz += counts.blocks_rejected_hiz;
   tile_counts.direct_rejected_hiz += counts.direct_rejected_hiz;
 }

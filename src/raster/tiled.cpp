@@ -464,6 +464,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
     total.narrow += c.narrow;
     total.narrow_rejected_hiz += c.narrow_rejected_hiz;
     total.rows32 += c.rows32;
+    total.direct32 += c.direct32;
     total.blocks_rejected_hiz += c.blocks_rejected_hiz;
     total.direct_rejected_hiz += c.direct_rejected_hiz;
   }
@@ -475,6 +476,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   stats.Add("blocks.narrow", total.narrow);
   stats.Add("blocks.narrow_rejected_hiz", total.narrow_rejected_hiz);
   stats.Add("blocks.rows32", total.rows32);
+  stats.Add("blocks.direct32", total.direct32);
   stats.Add("blocks.rejected_hiz", total.blocks_rejected_hiz);
   stats.Add("blocks.direct_rejected_hiz", total.direct_rejected_hiz);
 }

@@ -60,8 +60,15 @@ TEST(RasterTileKernel, SmallTrianglePathMatchesTheReferenceOnEveryIsa) {
             SCOPED_TRACE(std::string(ToString(precision)));
             stats = ExpectTiledMatches(s, options, *SamplePattern::Standard(samples));
           }
-          // The small path ran (16 samples: only single-pixel boxes).
+          // The small path ran (16 samples: only single-pixel boxes), in
+          // int32 lanes where the fast contract, a float format and the
+          // triangles' extent allow (at 16 bits a pixel is already too long).
           EXPECT_GT(stats.counts.at("blocks.direct"), 0);
+          if (depth == DepthFormat::kF32Reversed && bits == 4) {
+            EXPECT_EQ(stats.counts.at("blocks.direct32"), stats.counts.at("blocks.direct"));
+          } else {
+            EXPECT_EQ(stats.counts.at("blocks.direct32"), 0);
+          }
         }
       }
     }
@@ -102,6 +109,8 @@ TEST(RasterTileKernel, CornerSliversWithLargeEdgesMatchTheReference) {
       }
       EXPECT_GT(stats.counts.at("blocks.direct"), 0);
       EXPECT_GT(stats.counts.at("samples.written"), 0);
+      // Their edges are far too long for int32 lanes.
+      EXPECT_EQ(stats.counts.at("blocks.direct32"), 0);
     }
   }
 }

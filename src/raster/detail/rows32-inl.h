@@ -17,7 +17,10 @@
 
 #include <hwy/highway.h>
 
+#include <algorithm>
+#include <bit>
 #include <cstdint>
+#include <cstdlib>
 
 #include "raster/detail/fixed.h"
 #include "raster/detail/tiled.h"
@@ -32,12 +35,24 @@ inline constexpr bool kHaveRows32 = true;
 inline constexpr bool kHaveRows32 = false;
 #endif
 
+// A cheap sufficient test for EdgesFitInt32: a sample of the box lies less
+// than the triangle's extent M (fixed point, the largest side of its
+// bounding box) plus a pixel from any vertex, and |dx|, |dy| <= M, so every
+// edge value is below 2 (M + 2^bits)^2 in magnitude, within int32 when
+// M + 2^bits < 2^15.
+inline bool SmallExtentFitsInt32(const RasterTriangle& t, int bits) {
+  std::int64_t extent = 0;
+  for (const Edge& e : t.edges) extent = std::max({extent, std::abs(e.dx), std::abs(e.dy)});
+  return extent + (std::int64_t{1} << bits) < (std::int64_t{1} << 15);
+}
+
 // Whether every edge value (with its bias) at the samples of `box` lies in
 // [-(2^31 - 2), 2^31 - 2]: the edge functions are affine, so their extremes
 // over the box of sample positions are at its corners, which lie inside the
 // viewport (exact in int64).
 inline bool EdgesFitInt32(const RasterTriangle& t, int bits, const SampleBounds& b,
                           const PixelRect& box) {
+  if (SmallExtentFitsInt32(t, bits)) return true;
   constexpr std::int64_t kLimit = (std::int64_t{1} << 31) - 2;
   const std::int64_t xs[2] = {SampleToFixed(box.x0, b.ox_min, bits),
                               SampleToFixed(box.x1, b.ox_max, bits)};
@@ -118,6 +133,78 @@ inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_
       written += static_cast<std::int64_t>(hn::CountTrue(df, mf));
     }
     for (int j = 0; j < 3; ++j) row_e[j] += step[j];
+  }
+  return written;
+}
+
+// The small-triangle path in int32 lanes (the box's at most kDirectSamples
+// samples in one vector on AVX-512): edge values as RasterizeRows32's, from
+// the box's origin and the per-frame int32 offsets of the small path; the
+// covered lanes are then depth-tested and written one by one (a box's
+// samples are not contiguous). Needs SmallExtentFitsInt32, finite fast
+// terms and a float depth format.
+inline std::int64_t RasterizeSmall32(const RasterTriangle& t, std::uint32_t mesh_id,
+                                     const TileInput& input, const PixelRect& box) {
+  namespace hn = hwy::HWY_NAMESPACE;
+  const hn::ScalableTag<std::int32_t> di;
+  const hn::Rebind<float, decltype(di)> df;
+  const SampleContext& context = *input.context;
+  const TileTables& tab = *input.tables;
+  VisibilityBuffer& vis = *input.visibility;
+  const int bits = context.subpixel_bits;
+  const int w = box.x1 - box.x0 + 1;
+  const std::size_t n = static_cast<std::size_t>(w) * (box.y1 - box.y0 + 1) * tab.num_samples;
+  const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
+  const std::size_t base =
+      (static_cast<std::size_t>(box.y0) * context.width + box.x0) * tab.num_samples;
+  const std::int64_t sx0 = std::int64_t{box.x0} << bits, sy0 = std::int64_t{box.y0} << bits;
+  hn::Vec<decltype(di)> origin[3], dx[3], dy[3], bias[3];
+  for (int j = 0; j < 3; ++j) {
+    const Edge& e = t.edges[j];
+    // Truncated: the sums below wrap back to the exact values, which fit.
+    origin[j] = hn::Set(di, static_cast<std::int32_t>(EvaluateEdge(e, sx0, sy0)));
+    dx[j] = hn::Set(di, static_cast<std::int32_t>(e.dx));
+    dy[j] = hn::Set(di, static_cast<std::int32_t>(e.dy));
+    bias[j] = hn::Set(di, static_cast<std::int32_t>(e.bias));
+  }
+  const auto z0 = hn::Set(df, t.fast.z0), dz1 = hn::Set(df, t.fast.dz1);
+  const auto dz2 = hn::Set(df, t.fast.dz2), area = hn::Set(df, t.fast.twice_area);
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  const auto below = hn::Set(di, -1);
+  const bool reversed = tab.format == DepthFormat::kF32Reversed;
+  const std::size_t lanes = hn::Lanes(di);
+  std::int64_t written = 0;
+  for (std::size_t k = 0; k < n; k += lanes) {
+    const auto fx = hn::LoadU(di, tab.small_fx32.data() + first + k);
+    const auto fy = hn::LoadU(di, tab.small_fy32.data() + first + k);
+    auto m = hn::FirstN(di, n - k);
+    hn::Vec<decltype(di)> e[3];
+    for (int j = 0; j < 3; ++j) {
+      e[j] = hn::Add(origin[j], hn::Sub(hn::Mul(dx[j], fy), hn::Mul(dy[j], fx)));
+      m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), below));
+    }
+    if (hn::AllFalse(di, m)) continue;
+    const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), area);
+    const auto w2 = hn::Div(hn::ConvertTo(df, e[2]), area);
+    auto z = hn::Add(z0, hn::Add(hn::Mul(w1, dz1), hn::Mul(w2, dz2)));
+    z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
+    HWY_ALIGN float depth[kDirectSamples + kTableLanes32];
+    hn::Store(z, df, depth);
+    std::uint8_t mask[8] = {};
+    hn::StoreMaskBits(di, m, mask);
+    const std::uint32_t covered = mask[0] | (std::uint32_t{mask[1]} << 8);
+    for (std::uint32_t b = covered; b != 0; b &= b - 1) {
+      const auto j = static_cast<std::size_t>(std::countr_zero(b));
+      const std::size_t index = base + static_cast<std::size_t>(tab.small_index32[first + k + j]);
+      if (context.depth_test &&
+          !(reversed ? depth[j] > vis.depth[index] : depth[j] < vis.depth[index])) {
+        continue;
+      }
+      vis.depth[index] = depth[j];
+      vis.mesh_id[index] = mesh_id;
+      vis.prim_id[index] = t.prim;
+      ++written;
+    }
   }
   return written;
 }

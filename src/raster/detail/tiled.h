@@ -72,6 +72,7 @@ struct TileCounts {
   std::int64_t narrow = 0;  ///< pairs at most a block wide, scanned row by row (no descent)
   std::int64_t narrow_rejected_hiz = 0;  ///< narrow pairs behind every block they touch
   std::int64_t rows32 = 0;  ///< pairs scanned row by row by the int32 kernel
+  std::int64_t direct32 = 0;  ///< direct pairs (small boxes) tested in int32 lanes
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
   std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
 };
@@ -130,6 +131,8 @@ struct TileTables {
   /// pattern sample k % S) is lane_ox[k], lane_oy[k] fixed-point units from
   /// the row's first pixel origin (below 17 · 2^16, exact in int32).
   std::vector<std::int32_t> lane_ox, lane_oy;
+  /// small_fx, small_fy and small_index in int32, for the int32 small path.
+  std::vector<std::int32_t> small_fx32, small_fy32, small_index32;
 };
 
 TileTables MakeTileTables(const SampleContext& context);
