@@ -101,19 +101,30 @@ inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_
   const bool reversed = tab.format == DepthFormat::kF32Reversed;
   const auto id = hn::Set(du, mesh_id), prim = hn::Set(du, t.prim);
   std::int64_t written = 0;
+  // e + bias >= 0, i.e. e > -1 - bias (no overflow: |e| <= 2^31 - 2).
+  hn::Vec<decltype(di)> threshold[3], row_off[3];
+  for (int j = 0; j < 3; ++j) threshold[j] = hn::Sub(below, bias[j]);
+  // A row in one vector (the usual case): the lanes' offsets are the same
+  // on every row, computed once.
+  const bool one_vector = count <= lanes;
+  if (one_vector) {
+    const auto ox = hn::LoadU(di, tab.lane_ox.data());
+    const auto oy = hn::LoadU(di, tab.lane_oy.data());
+    for (int j = 0; j < 3; ++j) row_off[j] = hn::Sub(hn::Mul(dx[j], oy), hn::Mul(dy[j], ox));
+  }
   for (int py = box.y0; py <= box.y1; ++py) {
     const std::size_t base =
         (static_cast<std::size_t>(py) * context.width + box.x0) * tab.num_samples;
     for (std::size_t k = 0; k < count; k += lanes) {
-      const auto ox = hn::LoadU(di, tab.lane_ox.data() + k);
-      const auto oy = hn::LoadU(di, tab.lane_oy.data() + k);
       auto m = hn::FirstN(di, count - k);
       hn::Vec<decltype(di)> e[3];
       for (int j = 0; j < 3; ++j) {
         // Wraps modulo 2^32 on the way; the sum is the exact edge value.
-        e[j] = hn::Add(hn::Set(di, static_cast<std::int32_t>(row_e[j])),
-                       hn::Sub(hn::Mul(dx[j], oy), hn::Mul(dy[j], ox)));
-        m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), below));
+        const auto off = one_vector ? row_off[j]
+                                    : hn::Sub(hn::Mul(dx[j], hn::LoadU(di, tab.lane_oy.data() + k)),
+                                              hn::Mul(dy[j], hn::LoadU(di, tab.lane_ox.data() + k)));
+        e[j] = hn::Add(hn::Set(di, static_cast<std::int32_t>(row_e[j])), off);
+        m = hn::And(m, hn::Gt(e[j], threshold[j]));
       }
       if (hn::AllFalse(di, m)) continue;
       const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), area);
