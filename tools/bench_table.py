@@ -78,8 +78,12 @@ def peers_section(data):
     out = ["## End to end, 1920×1080, against peers (peers_bench)", "",
            "One sample per pixel at the pixel centre, canonical cameras (WORKLOADS.md), "
            "wall-clock time per frame. tessera: api::Renderer::Render (+ shade::Shade for "
-           "flat), tiled engine, cull "
-           f"{data.machine.get('cull') or 'frustum'} (Embree and llvmpipe do not cull). Embree: rtcIntersect16 with the coherent "
+           "flat), tiled engine, "
+           + (f"cull {data.machine['cull']} (llvmpipe culls back faces when tessera does)"
+              if data.machine.get('cull') else
+              "back faces culled on sphere and terrain and nothing culled on the soup, by "
+              "tessera and llvmpipe alike")
+           + " (Embree traces every triangle). Embree: rtcIntersect16 with the coherent "
            "context flag, robust scene, one primary ray per pixel; the BVH build is timed on "
            "its own. llvmpipe: glClear + glDrawElements + glFinish into a 1920×1080 FBO, "
            "OpenGL 3.3 core on EGL surfaceless, upload excluded, LP_NUM_THREADS threads. "
@@ -155,7 +159,7 @@ def targets_section(data):
         return []
     rows = [[c["what"], c["target"], c["measured"],
              "met" if c["met"] else "**not met**"] for c in checks]
-    return (["## Targets of the tiled engine (issue 3), measured in this run", ""] +
+    return (["## Targets of the tiled engine (engine v2), measured in this run", ""] +
             table(["what", "target", "measured", ""], rows, ["---", "---", "---:", "---"]) +
             ["Where a target is not met, the stage table of the next section says where the "
              "time goes (per-stage means of the frame's Stats).", ""])

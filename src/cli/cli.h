@@ -28,7 +28,7 @@ struct CommonArgs {
   std::string cull = "frustum";
   std::string front_face = "ccw";
   int threads = 0;
-  int tile_px = 64;
+  int tile_px = 128;
   bool no_robust = false;
   bool drop_nonfinite = false;
   std::string stats_path;

@@ -279,7 +279,7 @@ struct RenderOptions {
   std::uint32_t cull = kCullFrustum;       ///< CullFlags
   FrontFace front_face = FrontFace::kCcw;
   int threads = 0;                         ///< 0: all hardware threads
-  int tile_px = 64;
+  int tile_px = 128;  ///< the fastest of 16..128 on every canonical workload (docs/performance.md)
   bool robust_truth = true;                ///< Embree's robust scene flag
   Method method = Method::kZBuffer;
   int samples = 1;                         ///< samples per pixel (SamplePattern::Standard)
