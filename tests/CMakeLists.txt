@@ -26,6 +26,9 @@ function(tessera_tests module kind label)
     target_compile_definitions(${target} PRIVATE TESSERA_BINARY="$<TARGET_FILE:tessera>")
     add_dependencies(${target} tessera)
     target_link_libraries(${target} PRIVATE PNG::PNG)  # reads the viewer's screenshots
+    # The viewer's display conversion, tested on its own (no window).
+    target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/view_canvas.cpp)
+    target_link_libraries(${target} PRIVATE TBB::tbb)
   endif()
   gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()

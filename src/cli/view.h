@@ -3,6 +3,7 @@
 // and the screenshot writer. Used by view.cpp only; nothing here opens a window.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string_view>
@@ -31,6 +32,23 @@ Orbit OrbitOf(const scene::Camera& camera);
 /// `base` with its eye moved to `orbit` (target, up, fov, near and far kept).
 /// Pitch is clamped to ±89° so the view direction never becomes parallel to up.
 scene::Camera CameraAt(const Orbit& orbit, const scene::Camera& base);
+
+/// The 8-bit sRGB level of a linear value as io's WritePng quantizes it:
+/// level k wins from the linear value whose encoding is (k - 1/2)/255 on
+/// (round to nearest on the encoded curve), i.e. the level is the number of
+/// the 255 thresholds at or below the value (NaN: 255).
+class SrgbEncoder {
+ public:
+  SrgbEncoder();
+  std::uint32_t Level(double linear) const;
+  /// thresholds()[k - 1]: the linear value from which level k wins.
+  const std::array<double, 255>& thresholds() const { return thresholds_; }
+
+ private:
+  static constexpr int kCells = 4096;
+  std::array<double, 255> thresholds_{};
+  std::array<std::uint8_t, kCells> cell_level_{};
+};
 
 /// The shaded frame (linear, premultiplied RGBA) over a dark background,
 /// encoded with the exact sRGB transfer function, into `canvas` (resized).

@@ -29,23 +29,29 @@ double DecodeSrgb(double encoded) {
   return std::pow((encoded + 0.055) / 1.055, 2.4);
 }
 
-/// The 8-bit level of a linear value: level k wins from the linear value whose
-/// encoding is (k - 1/2)/255 on, which is round-to-nearest on the encoded
-/// curve, as io's WritePng quantizes. 255 thresholds, found by binary search.
-class SrgbEncoder {
- public:
-  SrgbEncoder() {
-    for (int k = 1; k < 256; ++k) thresholds_[k - 1] = DecodeSrgb((k - 0.5) / 255.0);
-  }
-  std::uint32_t Level(double linear) const {
-    return static_cast<std::uint32_t>(
-        std::upper_bound(thresholds_.begin(), thresholds_.end(), linear) -
-        thresholds_.begin());
-  }
+}  // namespace
 
- private:
-  std::array<double, 255> thresholds_{};
-};
+// A table over kCells cells of [0, 1] gives the level at a cell's start; the
+// thresholds are at least 3e-4 apart, more than a cell (2.4e-4), so the scan
+// passes at most two more within the cell.
+SrgbEncoder::SrgbEncoder() {
+  for (int k = 1; k < 256; ++k) thresholds_[k - 1] = DecodeSrgb((k - 0.5) / 255.0);
+  for (int i = 0; i < kCells; ++i) {
+    const double start = static_cast<double>(i) / kCells;
+    cell_level_[i] = static_cast<std::uint8_t>(
+        std::upper_bound(thresholds_.begin(), thresholds_.end(), start) - thresholds_.begin());
+  }
+}
+
+std::uint32_t SrgbEncoder::Level(double linear) const {
+  if (!(linear >= 0.0)) return std::isnan(linear) ? 255 : 0;  // as a search of the thresholds
+  if (linear >= 1.0) return 255;
+  std::uint32_t level = cell_level_[static_cast<int>(linear * kCells)];
+  while (level < 255 && thresholds_[level] <= linear) ++level;
+  return level;
+}
+
+namespace {
 
 /// One shaded pixel over the background, as the display shows it.
 std::uint32_t DisplayPixel(const glm::vec4& p, const SrgbEncoder& encoder) {
