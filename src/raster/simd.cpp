@@ -644,18 +644,6 @@ namespace tessera::raster::detail {
 HWY_EXPORT(RasterizeTileSimd);
 HWY_EXPORT(CompiledTarget);
 
-namespace {
-
-std::int64_t TargetOfName(const std::string& isa) {
-  if (isa == "scalar") return HWY_EMU128;
-  if (isa == "sse4") return HWY_SSE4;
-  if (isa == "avx2") return HWY_AVX2;
-  if (isa == "avx512") return HWY_AVX3;
-  return 0;
-}
-
-}  // namespace
-
 std::vector<std::int64_t> AvailableTargets() {
   std::vector<std::int64_t> out;
   const std::int64_t usable = hwy::SupportedTargets() & HWY_TARGETS;

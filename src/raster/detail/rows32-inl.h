@@ -69,68 +69,101 @@ inline bool EdgesFitInt32(const RasterTriangle& t, int bits, const SampleBounds&
   return true;
 }
 
+namespace hn = hwy::HWY_NAMESPACE;
+using D32 = hn::ScalableTag<std::int32_t>;
+using DF32 = hn::Rebind<float, D32>;
+using DU32 = hn::Rebind<std::uint32_t, D32>;
+
+// The per-triangle vectors of the int32 kernels: the edges' dx, dy (|dx|,
+// |dy| < 2^31, fixed.h: exact as int32) and coverage thresholds (e + bias
+// >= 0 is e > -1 - bias; no overflow, |e| <= 2^31 - 2), and the fast terms.
+struct Int32Triangle {
+  hn::Vec<D32> dx[3], dy[3], threshold[3];
+  hn::Vec<DF32> z0, dz1, dz2, area;
+};
+
+inline Int32Triangle MakeInt32Triangle(const RasterTriangle& t) {
+  const D32 di;
+  const DF32 df;
+  Int32Triangle l;
+  for (int j = 0; j < 3; ++j) {
+    const Edge& e = t.edges[j];
+    l.dx[j] = hn::Set(di, static_cast<std::int32_t>(e.dx));
+    l.dy[j] = hn::Set(di, static_cast<std::int32_t>(e.dy));
+    l.threshold[j] = hn::Set(di, static_cast<std::int32_t>(-1 - e.bias));
+  }
+  l.z0 = hn::Set(df, t.fast.z0);
+  l.dz1 = hn::Set(df, t.fast.dz1);
+  l.dz2 = hn::Set(df, t.fast.dz2);
+  l.area = hn::Set(df, t.fast.twice_area);
+  return l;
+}
+
+// The lanes whose edge values e (exact, from wrapping sums) cover, within
+// the first n lanes.
+inline hn::Mask<D32> Covered32(const Int32Triangle& l, const hn::Vec<D32> e[3], std::size_t n) {
+  auto m = hn::FirstN(D32(), n);
+  for (int j = 0; j < 3; ++j) m = hn::And(m, hn::Gt(e[j], l.threshold[j]));
+  return m;
+}
+
+// FastSampleDepth in fp32 lanes from the int32 edge values, clamped.
+inline hn::Vec<DF32> FastDepth32(const Int32Triangle& l, const hn::Vec<D32> e[3]) {
+  const DF32 df;
+  const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), l.area);
+  const auto w2 = hn::Div(hn::ConvertTo(df, e[2]), l.area);
+  const auto z = hn::Add(l.z0, hn::Add(hn::Mul(w1, l.dz1), hn::Mul(w2, l.dz2)));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  return hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
+}
+
 // The rows of `box` (at most kRows32Px pixels wide, edges fitting int32,
 // fast terms finite, a float depth format): returns the samples written.
 inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_id,
                                     const TileInput& input, const PixelRect& box) {
-  namespace hn = hwy::HWY_NAMESPACE;
-  const hn::ScalableTag<std::int32_t> di;
-  const hn::Rebind<float, decltype(di)> df;
-  const hn::Rebind<std::uint32_t, decltype(di)> du;
+  const D32 di;
+  const DF32 df;
+  const DU32 du;
   const SampleContext& context = *input.context;
   const TileTables& tab = *input.tables;
   VisibilityBuffer& vis = *input.visibility;
   const int bits = context.subpixel_bits;
   const std::size_t count = static_cast<std::size_t>(box.x1 - box.x0 + 1) * tab.num_samples;
   const std::size_t lanes = hn::Lanes(di);
+  const Int32Triangle l = MakeInt32Triangle(t);
   std::int64_t row_e[3], step[3];
-  hn::Vec<decltype(di)> dx[3], dy[3], bias[3];
   for (int j = 0; j < 3; ++j) {
-    const Edge& e = t.edges[j];
-    row_e[j] = EvaluateEdge(e, std::int64_t{box.x0} << bits, std::int64_t{box.y0} << bits);
-    step[j] = e.dx * (std::int64_t{1} << bits);
-    // |dx|, |dy| < 2^31 (fixed.h): exact as int32.
-    dx[j] = hn::Set(di, static_cast<std::int32_t>(e.dx));
-    dy[j] = hn::Set(di, static_cast<std::int32_t>(e.dy));
-    bias[j] = hn::Set(di, static_cast<std::int32_t>(e.bias));
+    row_e[j] = EvaluateEdge(t.edges[j], std::int64_t{box.x0} << bits, std::int64_t{box.y0} << bits);
+    step[j] = t.edges[j].dx * (std::int64_t{1} << bits);
   }
-  const auto z0 = hn::Set(df, t.fast.z0), dz1 = hn::Set(df, t.fast.dz1);
-  const auto dz2 = hn::Set(df, t.fast.dz2), area = hn::Set(df, t.fast.twice_area);
-  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-  const auto below = hn::Set(di, -1);
+  // The lanes' offsets dx·oy - dy·ox from the row's first pixel origin: the
+  // same on every row, computed once when a row fits one vector (the usual
+  // case).
+  const auto offset = [&](int j, std::size_t k) {
+    return hn::Sub(hn::Mul(l.dx[j], hn::LoadU(di, tab.lane_oy.data() + k)),
+                   hn::Mul(l.dy[j], hn::LoadU(di, tab.lane_ox.data() + k)));
+  };
+  const bool one_vector = count <= lanes;
+  hn::Vec<D32> row_off[3];
+  if (one_vector) {
+    for (int j = 0; j < 3; ++j) row_off[j] = offset(j, 0);
+  }
   const bool reversed = tab.format == DepthFormat::kF32Reversed;
   const auto id = hn::Set(du, mesh_id), prim = hn::Set(du, t.prim);
   std::int64_t written = 0;
-  // e + bias >= 0, i.e. e > -1 - bias (no overflow: |e| <= 2^31 - 2).
-  hn::Vec<decltype(di)> threshold[3], row_off[3];
-  for (int j = 0; j < 3; ++j) threshold[j] = hn::Sub(below, bias[j]);
-  // A row in one vector (the usual case): the lanes' offsets are the same
-  // on every row, computed once.
-  const bool one_vector = count <= lanes;
-  if (one_vector) {
-    const auto ox = hn::LoadU(di, tab.lane_ox.data());
-    const auto oy = hn::LoadU(di, tab.lane_oy.data());
-    for (int j = 0; j < 3; ++j) row_off[j] = hn::Sub(hn::Mul(dx[j], oy), hn::Mul(dy[j], ox));
-  }
   for (int py = box.y0; py <= box.y1; ++py) {
     const std::size_t base =
         (static_cast<std::size_t>(py) * context.width + box.x0) * tab.num_samples;
     for (std::size_t k = 0; k < count; k += lanes) {
-      auto m = hn::FirstN(di, count - k);
-      hn::Vec<decltype(di)> e[3];
+      hn::Vec<D32> e[3];
       for (int j = 0; j < 3; ++j) {
         // Wraps modulo 2^32 on the way; the sum is the exact edge value.
-        const auto off = one_vector ? row_off[j]
-                                    : hn::Sub(hn::Mul(dx[j], hn::LoadU(di, tab.lane_oy.data() + k)),
-                                              hn::Mul(dy[j], hn::LoadU(di, tab.lane_ox.data() + k)));
-        e[j] = hn::Add(hn::Set(di, static_cast<std::int32_t>(row_e[j])), off);
-        m = hn::And(m, hn::Gt(e[j], threshold[j]));
+        e[j] = hn::Add(hn::Set(di, static_cast<std::int32_t>(row_e[j])),
+                       one_vector ? row_off[j] : offset(j, k));
       }
+      const auto m = Covered32(l, e, count - k);
       if (hn::AllFalse(di, m)) continue;
-      const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), area);
-      const auto w2 = hn::Div(hn::ConvertTo(df, e[2]), area);
-      auto z = hn::Add(z0, hn::Add(hn::Mul(w1, dz1), hn::Mul(w2, dz2)));
-      z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
+      const auto z = FastDepth32(l, e);
       auto mf = hn::RebindMask(df, m);
       if (context.depth_test) {
         const auto old = hn::MaskedLoad(mf, df, vis.depth.data() + base + k);
@@ -156,9 +189,8 @@ inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_
 // terms and a float depth format.
 inline std::int64_t RasterizeSmall32(const RasterTriangle& t, std::uint32_t mesh_id,
                                      const TileInput& input, const PixelRect& box) {
-  namespace hn = hwy::HWY_NAMESPACE;
-  const hn::ScalableTag<std::int32_t> di;
-  const hn::Rebind<float, decltype(di)> df;
+  const D32 di;
+  const DF32 df;
   const SampleContext& context = *input.context;
   const TileTables& tab = *input.tables;
   VisibilityBuffer& vis = *input.visibility;
@@ -168,39 +200,28 @@ inline std::int64_t RasterizeSmall32(const RasterTriangle& t, std::uint32_t mesh
   const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
   const std::size_t base =
       (static_cast<std::size_t>(box.y0) * context.width + box.x0) * tab.num_samples;
-  const std::int64_t sx0 = std::int64_t{box.x0} << bits, sy0 = std::int64_t{box.y0} << bits;
-  hn::Vec<decltype(di)> origin[3], dx[3], dy[3], bias[3];
+  const Int32Triangle l = MakeInt32Triangle(t);
+  hn::Vec<D32> origin[3];
   for (int j = 0; j < 3; ++j) {
-    const Edge& e = t.edges[j];
     // Truncated: the sums below wrap back to the exact values, which fit.
-    origin[j] = hn::Set(di, static_cast<std::int32_t>(EvaluateEdge(e, sx0, sy0)));
-    dx[j] = hn::Set(di, static_cast<std::int32_t>(e.dx));
-    dy[j] = hn::Set(di, static_cast<std::int32_t>(e.dy));
-    bias[j] = hn::Set(di, static_cast<std::int32_t>(e.bias));
+    origin[j] = hn::Set(di, static_cast<std::int32_t>(EvaluateEdge(
+                                t.edges[j], std::int64_t{box.x0} << bits,
+                                std::int64_t{box.y0} << bits)));
   }
-  const auto z0 = hn::Set(df, t.fast.z0), dz1 = hn::Set(df, t.fast.dz1);
-  const auto dz2 = hn::Set(df, t.fast.dz2), area = hn::Set(df, t.fast.twice_area);
-  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-  const auto below = hn::Set(di, -1);
   const bool reversed = tab.format == DepthFormat::kF32Reversed;
   const std::size_t lanes = hn::Lanes(di);
   std::int64_t written = 0;
   for (std::size_t k = 0; k < n; k += lanes) {
     const auto fx = hn::LoadU(di, tab.small_fx32.data() + first + k);
     const auto fy = hn::LoadU(di, tab.small_fy32.data() + first + k);
-    auto m = hn::FirstN(di, n - k);
-    hn::Vec<decltype(di)> e[3];
+    hn::Vec<D32> e[3];
     for (int j = 0; j < 3; ++j) {
-      e[j] = hn::Add(origin[j], hn::Sub(hn::Mul(dx[j], fy), hn::Mul(dy[j], fx)));
-      m = hn::And(m, hn::Gt(hn::Add(e[j], bias[j]), below));
+      e[j] = hn::Add(origin[j], hn::Sub(hn::Mul(l.dx[j], fy), hn::Mul(l.dy[j], fx)));
     }
+    const auto m = Covered32(l, e, n - k);
     if (hn::AllFalse(di, m)) continue;
-    const auto w1 = hn::Div(hn::ConvertTo(df, e[1]), area);
-    const auto w2 = hn::Div(hn::ConvertTo(df, e[2]), area);
-    auto z = hn::Add(z0, hn::Add(hn::Mul(w1, dz1), hn::Mul(w2, dz2)));
-    z = hn::IfThenElse(hn::Lt(z, zero), zero, hn::IfThenElse(hn::Lt(one, z), one, z));
     HWY_ALIGN float depth[kDirectSamples + kTableLanes32];
-    hn::Store(z, df, depth);
+    hn::Store(FastDepth32(l, e), df, depth);
     std::uint8_t mask[8] = {};
     hn::StoreMaskBits(di, m, mask);
     const std::uint32_t covered = mask[0] | (std::uint32_t{mask[1]} << 8);

@@ -32,6 +32,16 @@ inline std::size_t TableIndex(std::int64_t target) {
   return static_cast<std::size_t>(hwy::Num0BitsBelowLS1Bit_Nonzero64(shifted));
 }
 
+/// The Highway target bit of an isa name ("scalar" is EMU128), 0 for a name
+/// that is none of scalar, sse4, avx2, avx512.
+inline std::int64_t TargetOfName(const std::string& isa) {
+  if (isa == "scalar") return HWY_EMU128;
+  if (isa == "sse4") return HWY_SSE4;
+  if (isa == "avx2") return HWY_AVX2;
+  if (isa == "avx512") return HWY_AVX3;
+  return 0;
+}
+
 /// Highway targets this CPU and build can run, widest first.
 std::vector<std::int64_t> AvailableTargets();
 
