@@ -71,7 +71,8 @@ struct ChunkBins {
   std::uint32_t num_large = 0;  ///< large triangles (each has one entry per row it spans)
   /// Scratch: each triangle's tile rectangle, found by the count pass and
   /// replayed by the fill pass, so that the fill pass reads 16 bytes per
-  /// triangle instead of a RasterTriangle (~280 bytes).
+  /// triangle instead of its record (the tiled engine lends each chunk its
+  /// worker's).
   std::vector<TileSpan> rects;
 
   /// Bytes the bins hold (capacity, not use), for the workspaces' bytes().
