@@ -293,14 +293,11 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
   const TileTables& tab = *input.tables;
   VisibilityBuffer& vis = *input.visibility;
   const int bits = context.subpixel_bits;
-  const int w = box.x1 - box.x0 + 1;
-  const std::size_t n = static_cast<std::size_t>(w) * (box.y1 - box.y0 + 1) * tab.num_samples;
-  const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
-  const double* fx = tab.small_fx.data() + first;
-  const double* fy = tab.small_fy.data() + first;
-  const std::int64_t* index_off = tab.small_index.data() + first;
-  const std::size_t base =
-      (static_cast<std::size_t>(box.y0) * context.width + box.x0) * tab.num_samples;
+  const SmallBox small = MakeSmallBox(box, context.width, tab.num_samples);
+  const std::size_t n = small.n, base = small.base;
+  const double* fx = tab.small_fx.data() + small.first;
+  const double* fy = tab.small_fy.data() + small.first;
+  const std::int64_t* index_off = tab.small_index.data() + small.first;
   const std::int64_t sx0 = std::int64_t{box.x0} << bits, sy0 = std::int64_t{box.y0} << bits;
   hn::Vec<DI> origin[3], bias[3];
   hn::Vec<DD> edge_dx[3], edge_dy[3];
@@ -507,6 +504,21 @@ void PrefetchRecord(const RasterTriangle& t, std::size_t bytes) {
   for (std::size_t b = 0; b < bytes; b += 64) hwy::Prefetch(p + b);
 }
 
+// The lines the tile stage reads of bin entry i's record: its compact line,
+// or `record_bytes` of its full record.
+void PrefetchEntry(const ChunkView& chunk, std::uint32_t i, std::size_t record_bytes) {
+  if (chunk.compact != nullptr) {
+    hwy::Prefetch(chunk.compact + i);
+  } else {
+    PrefetchRecord(chunk.triangles[i], record_bytes);
+  }
+}
+
+// The full record's bytes the tile stage reads under the frame's contract.
+std::size_t RecordBytes(const TileInput& input) {
+  return input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
+}
+
 // Either record type: both keep the pixel box in the same fields.
 template <class Record>
 void PrefetchDepth(const Record& t, const TileInput& input) {
@@ -535,8 +547,7 @@ const RasterTriangle& Record(const ChunkView& chunk, std::uint32_t i, RasterTria
 void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::size_t n,
                      const TileInput& input, EdgeScratch& scratch, TileCounts& counts) {
   const TileTables& tab = *input.tables;
-  const std::size_t record_bytes =
-      input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
+  const std::size_t record_bytes = RecordBytes(input);
   RasterTriangle expanded;
   for (std::size_t k = 0; k < n; ++k) {
     // The set-up triangles of a pass (megabytes) and the tile's depth have
@@ -544,14 +555,7 @@ void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::si
     // stage reads (one compact line; 3 full ones under fast, 4 under exact)
     // 2·kPrefetchAhead entries ahead, and the depth under the box of the one
     // kPrefetchAhead ahead (its record arrived by now).
-    if (k + 2 * kPrefetchAhead < n) {
-      const std::uint32_t ahead = index[k + 2 * kPrefetchAhead];
-      if (chunk.compact != nullptr) {
-        hwy::Prefetch(chunk.compact + ahead);
-      } else {
-        PrefetchRecord(chunk.triangles[ahead], record_bytes);
-      }
-    }
+    if (k + 2 * kPrefetchAhead < n) PrefetchEntry(chunk, index[k + 2 * kPrefetchAhead], record_bytes);
     if (k + kPrefetchAhead < n) {
       const std::uint32_t ahead = index[k + kPrefetchAhead];
       if (chunk.compact != nullptr) {
@@ -590,14 +594,9 @@ void PrefetchBinStart(const ChunkView& chunk, const TileInput& input, bool recor
     if (n > 0) hwy::Prefetch(refs);
     return;
   }
-  const std::size_t record_bytes =
-      input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
+  const std::size_t record_bytes = RecordBytes(input);
   for (std::uint32_t k = 0; k < std::min(n, 2 * kPrefetchAhead); ++k) {
-    if (chunk.compact != nullptr) {
-      hwy::Prefetch(chunk.compact + refs[k]);
-    } else {
-      PrefetchRecord(chunk.triangles[refs[k]], record_bytes);
-    }
+    PrefetchEntry(chunk, refs[k], record_bytes);
   }
 }
 
@@ -619,17 +618,7 @@ void RasterizeTileSimd(const TileInput& input, TileCounts& tile_counts) {
       ReplayTriangles(chunk, piece, n, input, scratch, counts);
     }
   }
-  tile_counts.written += counts.written;
-  tile_counts.blocks_rejected += counts.blocks_rejected;
-  tile_counts.blocks_full += counts.blocks_full;
-  tile_counts.blocks_partial += counts.blocks_partial;
-  tile_counts.direct += counts.direct;
-  tile_counts.narrow += counts.narrow;
-  tile_counts.narrow_rejected_hiz += counts.narrow_rejected_hiz;
-  tile_counts.rows32 += counts.rows32;
-  tile_counts.direct32 += counts.direct32;
-  tile_counts.blocks_rejected_hiz += counts.blocks_rejected_hiz;
-  tile_counts.direct_rejected_hiz += counts.direct_rejected_hiz;
+  tile_counts += counts;
 }
 
 std::int64_t CompiledTarget() { return HWY_TARGET; }

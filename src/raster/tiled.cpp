@@ -456,17 +456,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   AddTriangleCounts(counts, input, stats);
   TileCounts total;  // summed in tile order
   for (const TileCounts& c : f.memory->tile_counts) {
-    total.written += c.written;
-    total.blocks_rejected += c.blocks_rejected;
-    total.blocks_full += c.blocks_full;
-    total.blocks_partial += c.blocks_partial;
-    total.direct += c.direct;
-    total.narrow += c.narrow;
-    total.narrow_rejected_hiz += c.narrow_rejected_hiz;
-    total.rows32 += c.rows32;
-    total.direct32 += c.direct32;
-    total.blocks_rejected_hiz += c.blocks_rejected_hiz;
-    total.direct_rejected_hiz += c.direct_rejected_hiz;
+    total += c;
   }
   stats.Add("samples.written", total.written);
   stats.Add("blocks.rejected", total.blocks_rejected);

@@ -195,11 +195,8 @@ inline std::int64_t RasterizeSmall32(const RasterTriangle& t, std::uint32_t mesh
   const TileTables& tab = *input.tables;
   VisibilityBuffer& vis = *input.visibility;
   const int bits = context.subpixel_bits;
-  const int w = box.x1 - box.x0 + 1;
-  const std::size_t n = static_cast<std::size_t>(w) * (box.y1 - box.y0 + 1) * tab.num_samples;
-  const std::size_t first = static_cast<std::size_t>(w - 1) * kSmallLanes;
-  const std::size_t base =
-      (static_cast<std::size_t>(box.y0) * context.width + box.x0) * tab.num_samples;
+  const SmallBox small = MakeSmallBox(box, context.width, tab.num_samples);
+  const std::size_t n = small.n, first = small.first, base = small.base;
   const Int32Triangle l = MakeInt32Triangle(t);
   hn::Vec<D32> origin[3];
   for (int j = 0; j < 3; ++j) {

@@ -75,6 +75,21 @@ struct TileCounts {
   std::int64_t direct32 = 0;  ///< direct pairs (small boxes) tested in int32 lanes
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
   std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
+
+  TileCounts& operator+=(const TileCounts& o) {
+    written += o.written;
+    blocks_rejected += o.blocks_rejected;
+    blocks_full += o.blocks_full;
+    blocks_partial += o.blocks_partial;
+    direct += o.direct;
+    blocks_rejected_hiz += o.blocks_rejected_hiz;
+    direct_rejected_hiz += o.direct_rejected_hiz;
+    narrow += o.narrow;
+    narrow_rejected_hiz += o.narrow_rejected_hiz;
+    rows32 += o.rows32;
+    direct32 += o.direct32;
+    return *this;
+  }
 };
 
 /// Triangles whose box within a tile holds at most this many samples skip
@@ -97,6 +112,21 @@ inline constexpr int kTableLanes = 8;
 /// Table entries per box width of the small-triangle path: kDirectSamples
 /// rounded up to whole vectors of kTableLanes.
 inline constexpr int kSmallLanes = (kDirectSamples + kTableLanes - 1) / kTableLanes * kTableLanes;
+
+/// A small box's samples as the small-triangle paths walk them: n samples,
+/// the lane tables' entries from `first` (by box width), visibility-buffer
+/// indices from `base` (the box's first sample).
+struct SmallBox {
+  std::size_t n = 0, first = 0, base = 0;
+};
+
+inline SmallBox MakeSmallBox(const PixelRect& box, int width, int num_samples) {
+  const int w = box.x1 - box.x0 + 1;
+  const auto samples = static_cast<std::size_t>(num_samples);
+  return SmallBox{static_cast<std::size_t>(w) * (box.y1 - box.y0 + 1) * samples,
+                  static_cast<std::size_t>(w - 1) * kSmallLanes,
+                  (static_cast<std::size_t>(box.y0) * width + box.x0) * samples};
+}
 
 /// The extreme sample offsets of the pattern (fixed point).
 struct SampleBounds {
