@@ -179,6 +179,7 @@ nlohmann::json OptionsJson(const RenderOptions& options) {
           {"method", ToString(options.method)},
           {"samples", options.samples},
           {"depth_test", options.depth_test},
+          {"hierarchical_depth", options.hierarchical_depth},
           {"abuffer_budget", options.abuffer_budget}};
 }
 

@@ -40,6 +40,7 @@ struct CommonArgs {
   std::optional<std::string> precision;
   std::optional<int> samples;
   bool no_depth_test = false;
+  bool no_hiz = false;
   std::optional<int> abuffer_budget;
 };
 

@@ -94,6 +94,7 @@ RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
     o.samples = *s->samples;
   }
   o.depth_test = !a.no_depth_test;
+  o.hierarchical_depth = !a.no_hiz;
   if (a.abuffer_budget && (*a.abuffer_budget < 1 || *a.abuffer_budget > 1024)) {
     Fail("--abuffer-budget", "must be 1..1024 fragments per pixel");
   }

@@ -50,6 +50,9 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
                  "(default: the scene file's \"samples\", else 1)");
   cmd.add_flag("--no-depth-test", a.no_depth_test,
                "Disable the depth test: later triangles overwrite earlier ones");
+  cmd.add_flag("--no-hiz", a.no_hiz,
+               "Disable the z-buffer's per-block hierarchical depth (the frame is the "
+               "same; for measuring what it saves)");
   cmd.add_option("--abuffer-budget", a.abuffer_budget,
                  "A-buffer fragment pool per tile, in fragments per pixel (default: the "
                  "scene file's \"abuffer_budget\", else " +

@@ -284,6 +284,9 @@ struct RenderOptions {
   Method method = Method::kZBuffer;
   int samples = 1;                         ///< samples per pixel (SamplePattern::Standard)
   bool depth_test = true;                  ///< false: later triangles always overwrite
+  /// The tiled z-buffer's per-block hierarchical depth (never changes the
+  /// frame; off only to measure or test it).
+  bool hierarchical_depth = true;
   int abuffer_budget = kDefaultABufferBudget;  ///< A-buffer pool: fragments per pixel of a tile
 
   friend bool operator==(const RenderOptions&, const RenderOptions&) = default;

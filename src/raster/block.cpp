@@ -104,7 +104,8 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
                         const PixelRect& block, DepthFormat format, Precision precision) {
-  const double unit = std::ldexp(1.0, -bits);  // exact conversions: |fixed| < 2^30
+  // Exact: a power of two, and conversions of |fixed| < 2^30.
+  const double unit = 1.0 / static_cast<double>(std::int64_t{1} << bits);
   const double xs[2] = {static_cast<double>(SampleToFixed(block.x0, bounds.ox_min, bits)) * unit,
                         static_cast<double>(SampleToFixed(block.x1, bounds.ox_max, bits)) * unit};
   const double ys[2] = {static_cast<double>(SampleToFixed(block.y0, bounds.oy_min, bits)) * unit,
@@ -125,25 +126,19 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
   // minus one): each value is within 5 u · scale + O(u²) of the exact plane,
   // u = 2^-53, at a sample and at a corner alike. 2^-48 · scale (= 32 u ·
   // scale) covers both with room to spare.
-  const double margin =
-      std::ldexp(scale, -48) + (UsesFastDepth(t, precision) ? t.fast.bound : 0.0);
+  const double margin = scale * 0x1p-48 + (UsesFastDepth(t, precision) ? t.fast.bound : 0.0);
   nearest = reversed ? nearest + margin : nearest - margin;
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }
 
-float FarthestStoredDepth(const VisibilityBuffer& vis, const PixelRect& block,
-                          DepthFormat format) {
-  const bool reversed = format == DepthFormat::kF32Reversed;
-  const std::size_t spp = vis.pattern.offsets.size();
-  const std::size_t n = static_cast<std::size_t>(block.x1 - block.x0 + 1) * spp;
-  float farthest = reversed ? 1.0f : 0.0f;
-  for (int y = block.y0; y <= block.y1; ++y) {
-    const float* row = vis.depth.data() + vis.Index(block.x0, y, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      farthest = reversed ? std::min(farthest, row[i]) : std::max(farthest, row[i]);
-    }
-  }
-  return farthest;
+float FastNearestDepth(const FastDepth& f, DepthFormat format) {
+  const double z0 = f.z0;
+  const double z1 = z0 + static_cast<double>(f.dz1);
+  const double z2 = z0 + static_cast<double>(f.dz2);
+  const double margin = 2.0 * f.bound;
+  const double nearest = format == DepthFormat::kF32Reversed ? std::max({z0, z1, z2}) + margin
+                                                             : std::min({z0, z1, z2}) - margin;
+  return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }
 
 BlockClass ClassifyBlock(const RasterTriangle& t, const SampleContext& context, int bx0, int bx1,

@@ -44,7 +44,7 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// (a multiple of 8 from 8 to 1024, else Error). Additionally counts the
 /// coverage descent's 8x8 blocks (blocks.rejected: outside an edge,
 /// blocks.full, blocks.partial, blocks.rejected_hiz: behind the block's
-/// hierarchical depth, only with kCullOcclusion and the depth test) and
+/// hierarchical depth, with the depth test and options.hierarchical_depth) and
 /// blocks.direct, the triangle-tile pairs small enough to skip the descent
 /// (these depend on tile_px), bins.refs (per-tile bin references written:
 /// one per tile a small triangle's box touches) and bins.large (triangles
@@ -55,8 +55,9 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// the workers), raster.backend (the tile stage) and raster.other (the rest
 /// of the frame: cluster culling, planning, clearing untouched tiles), sets
 /// counts.threads and
-/// stats.info engine=tiled, isa=<SIMD target that ran>. kCullOcclusion is
-/// conservative: the output is the same with or without it.
+/// stats.info engine=tiled, isa=<SIMD target that ran>. The hierarchical
+/// depth and kCullOcclusion are conservative: the output is the same with
+/// or without them.
 /// options.threads workers (0: all hardware threads) run in a task arena of
 /// this frame.
 void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,

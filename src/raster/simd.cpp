@@ -9,20 +9,21 @@
 // barycentrics: shading derives them on demand (scene::RayBarycentrics).
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "raster/simd.cpp"
-#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include "raster/detail/simd.h"
 
 #include <hwy/cache_control.h>
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <optional>
 #include <vector>
 
 #include "raster/detail/fixed.h"
-#include "raster/detail/simd.h"
-#include "raster/detail/tiled.h"
 #include "raster/detail/rows32-inl.h"
+#include "raster/detail/tiled.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace tessera::raster::detail {
@@ -344,24 +345,58 @@ std::int64_t RasterizeSmall(const RasterTriangle& t, std::uint32_t mesh_id,
   return written;
 }
 
-// Whether the block at (bx, by) of the tile, whose samples in `block` the
-// triangle may cover, already holds only samples at least as close as any
-// the triangle can produce there (then no sample can pass the strict test).
-bool HiZRejects(const RasterTriangle& t, const TileInput& input, const PixelRect& block, int bx,
-                int by) {
-  const HiZ& hiz = input.hiz;
-  const SampleContext& context = *input.context;
-  const std::size_t b = hiz.Index(bx, by);
-  if (hiz.dirty[b]) {
-    const PixelRect whole{bx, std::min(bx + kBlockPx - 1, input.x1), by,
-                          std::min(by + kBlockPx - 1, input.y1)};
-    hiz.farthest[b] = FarthestStoredDepth(*input.visibility, whole, context.format);
-    hiz.dirty[b] = 0;
+// The farthest stored depth over the samples of pixels `block`, in lanes of
+// at most 8 floats (a block row of one sample per pixel): min and max are
+// exact, so the lanes' order does not matter. A row's tail goes one by
+// one, reading nothing past the block.
+float FarthestStored(const VisibilityBuffer& vis, const PixelRect& block, bool reversed) {
+  const hn::CappedTag<float, 8> d;
+  const std::size_t lanes = hn::Lanes(d);
+  const std::size_t n =
+      static_cast<std::size_t>(block.x1 - block.x0 + 1) * vis.pattern.offsets.size();
+  auto acc = hn::Set(d, reversed ? 1.0f : 0.0f);
+  float tail = reversed ? 1.0f : 0.0f;
+  for (int y = block.y0; y <= block.y1; ++y) {
+    const float* row = vis.depth.data() + vis.Index(block.x0, y, 0);
+    std::size_t i = 0;
+    for (; i + lanes <= n; i += lanes) {
+      const auto v = hn::LoadU(d, row + i);
+      acc = reversed ? hn::Min(acc, v) : hn::Max(acc, v);
+    }
+    for (; i < n; ++i) tail = reversed ? std::min(tail, row[i]) : std::max(tail, row[i]);
   }
-  const float nearest =
-      NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds, block, context.format,
-                        context.precision);
-  return !DepthCloser(context.format, nearest, hiz.farthest[b]);
+  const float lane = hn::GetLane(reversed ? hn::MinOfLanes(d, acc) : hn::MaxOfLanes(d, acc));
+  return reversed ? std::min(lane, tail) : std::max(lane, tail);
+}
+
+// A depth closer than any stored one.
+float NearestPossible(DepthFormat format) {
+  return format == DepthFormat::kF32Reversed ? HUGE_VALF : -HUGE_VALF;
+}
+
+// The nearest depth the hierarchical test compares with a block's farthest:
+// one value per triangle under the fast depth (FastNearestDepth); none for
+// the exact plane, whose nearest is taken per block (NearestBlockDepth).
+std::optional<float> TriangleNearest(const RasterTriangle& t, const SampleContext& context) {
+  if (!UsesFastDepth(t, context.precision)) return std::nullopt;
+  return FastNearestDepth(t.fast, context.format);
+}
+
+// Whether pixels `part` (within one block, or a narrow box) already hold
+// only samples at least as close as any the triangle can produce there:
+// then no sample can pass the strict depth test. Their farthest depth is
+// read when asked, never kept: a kept one would have to be refreshed after
+// every write, and the tiny triangles that write most would pay for it.
+bool HiddenBehind(const RasterTriangle& t, std::optional<float> triangle_nearest,
+                  const TileInput& input, const PixelRect& part) {
+  const SampleContext& context = *input.context;
+  const float nearest = triangle_nearest
+                            ? *triangle_nearest
+                            : NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds,
+                                                part, context.format, context.precision);
+  const float farthest =
+      FarthestStored(*input.visibility, part, context.format == DepthFormat::kF32Reversed);
+  return !DepthCloser(context.format, nearest, farthest);
 }
 
 // The samples of one block the descent did not reject: rows whose largest
@@ -394,28 +429,6 @@ std::int64_t RasterizeBlock(const RasterTriangle& t, const TriangleLanes& l, std
   return written;
 }
 
-// Marks the blocks that pixels `box` touch as changed.
-void MarkDirty(const HiZ& hiz, const PixelRect& box) {
-  for (int by = box.y0 / kBlockPx; by <= box.y1 / kBlockPx; ++by) {
-    for (int bx = box.x0 / kBlockPx; bx <= box.x1 / kBlockPx; ++bx) {
-      hiz.dirty[static_cast<std::size_t>(by) * hiz.blocks_x + bx] = 1;
-    }
-  }
-}
-
-// Whether every block that pixels `box` touch rejects the triangle (HiZRejects
-// of the box's part in each).
-bool HiddenInEveryBlock(const RasterTriangle& t, const TileInput& input, const PixelRect& box) {
-  for (int by = box.y0 / kBlockPx * kBlockPx; by <= box.y1; by += kBlockPx) {
-    for (int bx = box.x0 / kBlockPx * kBlockPx; bx <= box.x1; bx += kBlockPx) {
-      const PixelRect part{std::max(bx, box.x0), std::min(bx + kBlockPx - 1, box.x1),
-                           std::max(by, box.y0), std::min(by + kBlockPx - 1, box.y1)};
-      if (!HiZRejects(t, input, part, bx, by)) return false;
-    }
-  }
-  return true;
-}
-
 // The block descent of one triangle over its box within the tile.
 void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInput& input,
                    const PixelRect& box, EdgeScratch& r, TileCounts& counts) {
@@ -431,19 +444,32 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
                       EdgesFitInt32(t, context.subpixel_bits, tab.bounds, box);
   if (rows32 || box.x1 - box.x0 < kBlockPx) {
     ++counts.narrow;
-    if (input.hiz.farthest != nullptr && HiddenInEveryBlock(t, input, box)) {
+    // The int32 rows test the triangle's nearest depth against the stored
+    // depth they load anyway (RasterizeRows32), which rejects at least as
+    // much as the box's farthest depth; the int64 rows test the box first
+    // when it holds a block's worth of samples (below that the test costs
+    // about what it can save).
+    const bool tested =
+        !rows32 && input.early_depth &&
+        (box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples >= kBlockPx * kBlockPx;
+    if (tested && HiddenBehind(t, TriangleNearest(t, context), input, box)) {
       ++counts.narrow_rejected_hiz;
       return;
     }
     counts.rows32 += rows32;
     if (!rows32) FillEdgeOffsets(t, context, tab.row_samples, r);
-    const std::int64_t written = rows32 ? RasterizeRows32(t, mesh_id, input, box)
-                                        : RasterizeBlock(t, l, mesh_id, input, r, box, false);
-    if (written > 0 && input.hiz.dirty != nullptr) MarkDirty(input.hiz, box);
+    // Without the hierarchical depth, a nearest that rejects nothing.
+    const float nearest = input.early_depth ? FastNearestDepth(t.fast, context.format)
+                                            : NearestPossible(context.format);
+    const std::int64_t written =
+        rows32 ? RasterizeRows32(t, mesh_id, input, box, nearest, counts.rows32_behind)
+               : RasterizeBlock(t, l, mesh_id, input, r, box, false);
     counts.written += written;
     return;
   }
   FillEdgeOffsets(t, context, tab.row_samples, r);
+  const std::optional<float> nearest =
+      input.early_depth ? TriangleNearest(t, context) : std::nullopt;
   // Blocks are aligned to the tile's origin (tile_px is a multiple of 8).
   for (int by = input.y0 + (box.y0 - input.y0) / kBlockPx * kBlockPx; by <= box.y1;
        by += kBlockPx) {
@@ -456,38 +482,30 @@ void DescendBlocks(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
         ++counts.blocks_rejected;
         continue;
       }
-      if (input.hiz.farthest != nullptr && HiZRejects(t, input, block, bx, by)) {
+      if (input.early_depth && HiddenBehind(t, nearest, input, block)) {
         ++counts.blocks_rejected_hiz;
         continue;
       }
       ++(c.full ? counts.blocks_full : counts.blocks_partial);
       const std::int64_t written = RasterizeBlock(t, l, mesh_id, input, r, block, c.full);
-      if (written > 0 && input.hiz.dirty != nullptr) input.hiz.dirty[input.hiz.Index(bx, by)] = 1;
       counts.written += written;
     }
   }
 }
 
-// A small triangle whose box lies in one block is tested against that
-// block's hierarchical depth too (a box across blocks is rare and cheap).
+// A small triangle: its box's samples in lanes. No hierarchical test: for
+// at most kDirectSamples samples, refreshing a block's farthest depth (64
+// samples) costs more than the samples themselves (docs/performance.md).
 void SmallTriangle(const RasterTriangle& t, std::uint32_t mesh_id, const TileInput& input,
                    const PixelRect& box, TileCounts& counts) {
   ++counts.direct;
-  const HiZ& hiz = input.hiz;
-  if (hiz.farthest != nullptr && box.x0 / kBlockPx == box.x1 / kBlockPx &&
-      box.y0 / kBlockPx == box.y1 / kBlockPx &&
-      HiZRejects(t, input, box, box.x0 / kBlockPx * kBlockPx, box.y0 / kBlockPx * kBlockPx)) {
-    ++counts.direct_rejected_hiz;
-    return;
-  }
   // The int32 lanes where the fast contract and a float format allow them.
   const bool int32 = UsesFastDepth(t, input.context->precision) &&
                      input.tables->depth_bits == 0 &&
                      SmallExtentFitsInt32(t, input.context->subpixel_bits);
   counts.direct32 += int32;
-  const std::int64_t written = int32 ? RasterizeSmall32(t, mesh_id, input, box)
-                                     : RasterizeSmall(t, mesh_id, input, box);
-  if (written > 0 && hiz.dirty != nullptr) MarkDirty(hiz, box);
+  const std::int64_t written =
+      int32 ? RasterizeSmall32(t, mesh_id, input, box) : RasterizeSmall(t, mesh_id, input, box);
   counts.written += written;
 }
 

@@ -103,8 +103,6 @@ struct TiledWorkspace::State {
   std::vector<ChunkView> views;     // the current pass's chunks, as tiles read them
   std::vector<TileCounts> tile_counts;
   std::vector<std::uint8_t> cleared;  // per tile: its samples were cleared this frame
-  std::vector<float> hiz_farthest;    // per 8x8 block, with kCullOcclusion
-  std::vector<std::uint8_t> hiz_dirty;
   // Per worker: the vertex window a chunk's setup uses while it runs (a
   // window per chunk of a pass would be megabytes of scratch to fault in).
   std::vector<VertexWindow> windows;
@@ -123,8 +121,7 @@ std::size_t TiledWorkspace::bytes() const {
   std::size_t n = m.record_pages.size() * kHugePageBytes + m.chunks.capacity() * sizeof(Chunk) +
                   m.states.capacity() * sizeof(ChunkState) +
                   m.views.capacity() * sizeof(ChunkView) +
-                  m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity() +
-                  m.hiz_farthest.capacity() * sizeof(float) + m.hiz_dirty.capacity();
+                  m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity();
   for (const std::vector<TileSpan>& spans : m.spans) n += spans.capacity() * sizeof(TileSpan);
   for (const VertexWindow& w : m.windows) {
     n += w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
@@ -344,11 +341,7 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
     input.y0 = rect.y0;
     input.x1 = rect.x1;
     input.y1 = rect.y1;
-    if (!f.memory->hiz_farthest.empty()) {
-      // Each tile touches only its own blocks, so tasks never share one.
-      input.hiz = HiZ{f.memory->hiz_farthest.data(), f.memory->hiz_dirty.data(),
-                      (g.width + kBlockPx - 1) / kBlockPx};
-    }
+    input.early_depth = f.options->hierarchical_depth && f.options->depth_test;
     input.chunks = chunks.data();
     input.num_chunks = chunks.size();
     f.kernel.run(input, tile_counts[tile]);
@@ -382,15 +375,6 @@ void StartFrame(Frame& f) {
   }
   m.tile_counts.assign(f.grid.num_tiles(), TileCounts{});
   m.cleared.assign(f.grid.num_tiles(), 0);
-  m.hiz_farthest.clear();
-  m.hiz_dirty.clear();
-  if ((f.options->cull & kCullOcclusion) && f.options->depth_test) {
-    // Hierarchical depth starts at the clear depth, which is exact.
-    const std::size_t blocks = static_cast<std::size_t>((f.grid.width + kBlockPx - 1) / kBlockPx) *
-                               ((f.grid.height + kBlockPx - 1) / kBlockPx);
-    m.hiz_farthest.assign(blocks, ClearDepth(f.options->depth));
-    m.hiz_dirty.assign(blocks, 0);
-  }
 }
 
 void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stats) {
@@ -468,7 +452,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   stats.Add("blocks.rows32", total.rows32);
   stats.Add("blocks.direct32", total.direct32);
   stats.Add("blocks.rejected_hiz", total.blocks_rejected_hiz);
-  stats.Add("blocks.direct_rejected_hiz", total.direct_rejected_hiz);
+  stats.Add("blocks.rows32_behind", total.rows32_behind);
 }
 
 }  // namespace
@@ -487,10 +471,7 @@ void RasterizeTiled(const scene::Scene& scene, const RenderOptions& options,
   f.scene = &scene;
   f.options = &options;
   f.context = MakeSetupContext(scene, options, pattern);
-  // Compact records carry no depth plane, which the hierarchical depth
-  // test reads (NearestBlockDepth).
-  const bool hiz = (options.cull & kCullOcclusion) && options.depth_test;
-  f.context.compact = f.context.fast_depth && !hiz;
+  f.context.compact = f.context.fast_depth;
   ValidateTiledOptions(scene, options);
   f.sample_context = SampleContext{f.context.width,     f.context.subpixel_bits,
                                    options.depth,       &f.context.sample_x,

@@ -119,8 +119,14 @@ inline hn::Vec<DF32> FastDepth32(const Int32Triangle& l, const hn::Vec<D32> e[3]
 
 // The rows of `box` (at most kRows32Px pixels wide, edges fitting int32,
 // fast terms finite, a float depth format): returns the samples written.
+// `nearest` is FastNearestDepth of the triangle: covered lanes whose stored
+// depth is not farther than it fail the depth test whatever their depth, so
+// a row with no other covered lane skips its depth (two divisions per
+// vector, the kernel's largest cost) and writes nothing, as it would have.
+// Returns the samples written; counts those vectors in `behind`.
 inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_id,
-                                    const TileInput& input, const PixelRect& box) {
+                                    const TileInput& input, const PixelRect& box, float nearest,
+                                    std::int64_t& behind) {
   const D32 di;
   const DF32 df;
   const DU32 du;
@@ -150,6 +156,7 @@ inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_
   }
   const bool reversed = tab.format == DepthFormat::kF32Reversed;
   const auto id = hn::Set(du, mesh_id), prim = hn::Set(du, t.prim);
+  const auto near = hn::Set(df, nearest);
   std::int64_t written = 0;
   for (int py = box.y0; py <= box.y1; ++py) {
     const std::size_t base =
@@ -163,12 +170,20 @@ inline std::int64_t RasterizeRows32(const RasterTriangle& t, std::uint32_t mesh_
       }
       const auto m = Covered32(l, e, count - k);
       if (hn::AllFalse(di, m)) continue;
-      const auto z = FastDepth32(l, e);
       auto mf = hn::RebindMask(df, m);
+      hn::Vec<DF32> z;
       if (context.depth_test) {
         const auto old = hn::MaskedLoad(mf, df, vis.depth.data() + base + k);
+        mf = hn::And(mf, reversed ? hn::Gt(near, old) : hn::Lt(near, old));
+        if (hn::AllFalse(df, mf)) {
+          ++behind;
+          continue;
+        }
+        z = FastDepth32(l, e);
         mf = hn::And(mf, reversed ? hn::Gt(z, old) : hn::Lt(z, old));
         if (hn::AllFalse(df, mf)) continue;
+      } else {
+        z = FastDepth32(l, e);
       }
       hn::BlendedStore(z, mf, df, vis.depth.data() + base + k);
       const auto mu = hn::RebindMask(du, mf);

@@ -31,22 +31,6 @@ struct ChunkView {
   std::uint32_t mesh_id = 0;
 };
 
-/// Hierarchical depth (the occlusion cull) over the frame's 8x8 blocks, which
-/// are aligned to the screen origin, so each block lies in exactly one tile.
-/// farthest[b] is a stored depth no closer than any sample of block b holds
-/// (exact when computed, conservative while dirty: depth only moves closer
-/// under the depth test), recomputed lazily when dirty[b] is set. Null
-/// arrays: no hierarchical depth.
-struct HiZ {
-  float* farthest = nullptr;
-  std::uint8_t* dirty = nullptr;
-  int blocks_x = 0;
-
-  std::size_t Index(int px, int py) const {
-    return static_cast<std::size_t>(py / kBlockPx) * blocks_x + px / kBlockPx;
-  }
-};
-
 struct TileTables;
 
 /// One tile's work: its pixel rectangle (inclusive, inside the viewport) and
@@ -55,7 +39,11 @@ struct TileInput {
   const SampleContext* context = nullptr;
   const TileTables* tables = nullptr;  ///< MakeTileTables(*context)
   VisibilityBuffer* visibility = nullptr;
-  HiZ hiz;
+  /// The hierarchical depth tests (with the depth test, unless turned off):
+  /// a block of the descent, or a narrow box, whose stored depths are all
+  /// at least as close as the triangle's nearest there is skipped, and the
+  /// int32 rows skip the depth of vectors behind it (RasterizeRows32).
+  bool early_depth = false;
   int tile = 0;
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
   const ChunkView* chunks = nullptr;
@@ -74,7 +62,9 @@ struct TileCounts {
   std::int64_t rows32 = 0;  ///< pairs scanned row by row by the int32 kernel
   std::int64_t direct32 = 0;  ///< direct pairs (small boxes) tested in int32 lanes
   std::int64_t blocks_rejected_hiz = 0;  ///< inside the box but behind the block's depth
-  std::int64_t direct_rejected_hiz = 0;  ///< direct pairs behind their one block's depth
+  /// int32 row vectors whose covered samples all hold depths not farther
+  /// than the triangle's nearest (no depth computed)
+  std::int64_t rows32_behind = 0;
 
   TileCounts& operator+=(const TileCounts& o) {
     written += o.written;
@@ -83,7 +73,7 @@ struct TileCounts {
     blocks_partial += o.blocks_partial;
     direct += o.direct;
     blocks_rejected_hiz += o.blocks_rejected_hiz;
-    direct_rejected_hiz += o.direct_rejected_hiz;
+    rows32_behind += o.rows32_behind;
     narrow += o.narrow;
     narrow_rejected_hiz += o.narrow_rejected_hiz;
     rows32 += o.rows32;
@@ -191,9 +181,15 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
                         const PixelRect& block, DepthFormat format, Precision precision);
 
-/// The farthest stored depth over the samples of pixels `block`.
-float FarthestStoredDepth(const VisibilityBuffer& vis, const PixelRect& block,
-                          DepthFormat format);
+/// A stored depth at least as close as any the fast contract gives a
+/// covered sample of the triangle with terms `f` (f.finite), from the terms
+/// alone: the plane at a covered sample lies between its values at the
+/// snapped vertices, which the terms give within u·(M + Δ) (the fp32
+/// roundings of the vertex values and of their differences), and the fast
+/// value lies within f.bound of the plane; 2·f.bound holds both (see
+/// docs/verification.md, "Uses of the bound"). One value for every block
+/// the triangle touches.
+float FastNearestDepth(const FastDepth& f, DepthFormat format);
 
 /// The same for pixels [bx0, bx1] x [by0, by1] of a frame's sample context
 /// (computes the pattern's bounds on every call).
