@@ -131,13 +131,20 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }
 
-float FastNearestDepth(const FastDepth& f, DepthFormat format) {
-  const double z0 = f.z0;
-  const double z1 = z0 + static_cast<double>(f.dz1);
-  const double z2 = z0 + static_cast<double>(f.dz2);
-  const double margin = 2.0 * f.bound;
-  const double nearest = format == DepthFormat::kF32Reversed ? std::max({z0, z1, z2}) + margin
-                                                             : std::min({z0, z1, z2}) - margin;
+float FastNearestDepth(float z0, float dz1, float dz2, DepthFormat format) {
+  // The fast value is the fp32 evaluation of Y = z0 + λ1·dz1 + λ2·dz2, a
+  // convex combination of y = (z0, z0 + dz1, z0 + dz2) at a covered sample.
+  // Each weight is λ(1 + θ), |θ| <= 3u, and the products, their sum and the
+  // last addition round once each: |fast - Y| <= u·(M + 5Δ) + O(u²), M the
+  // largest |y_k|, Δ the largest |dz_k|, u = 2^-24. Twice that holds the
+  // second-order terms and the double roundings here.
+  const double y[3] = {z0, static_cast<double>(z0) + dz1, static_cast<double>(z0) + dz2};
+  const double m = std::max({std::fabs(y[0]), std::fabs(y[1]), std::fabs(y[2])});
+  const double delta = std::max(std::fabs(static_cast<double>(dz1)), std::fabs(static_cast<double>(dz2)));
+  const double margin = (2.0 * m + 10.0 * delta) * 0x1p-24;
+  const double nearest = format == DepthFormat::kF32Reversed
+                             ? std::max({y[0], y[1], y[2]}) + margin
+                             : std::min({y[0], y[1], y[2]}) - margin;
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }
 

@@ -182,14 +182,15 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
                         const PixelRect& block, DepthFormat format, Precision precision);
 
 /// A stored depth at least as close as any the fast contract gives a
-/// covered sample of the triangle with terms `f` (f.finite), from the terms
-/// alone: the plane at a covered sample lies between its values at the
-/// snapped vertices, which the terms give within u·(M + Δ) (the fp32
-/// roundings of the vertex values and of their differences), and the fast
-/// value lies within f.bound of the plane; 2·f.bound holds both (see
-/// docs/verification.md, "Uses of the bound"). One value for every block
-/// the triangle touches.
-float FastNearestDepth(const FastDepth& f, DepthFormat format);
+/// covered sample of a triangle with fp32 terms z0, dz1, dz2 (finite), from
+/// the terms alone: the fast value rounds a convex combination of z0,
+/// z0 + dz1 and z0 + dz2, and the margin holds that rounding (block.cpp,
+/// docs/verification.md "Uses of the bound"). One value for every block
+/// the triangle touches; no depth plane needed.
+float FastNearestDepth(float z0, float dz1, float dz2, DepthFormat format);
+inline float FastNearestDepth(const FastDepth& f, DepthFormat format) {
+  return FastNearestDepth(f.z0, f.dz1, f.dz2, format);
+}
 
 /// The same for pixels [bx0, bx1] x [by0, by1] of a frame's sample context
 /// (computes the pattern's bounds on every call).
