@@ -6,10 +6,9 @@
 // (abuffer_tile.cpp) and the band's lists appended to the frame's in pixel
 // order. All of that memory lives in an ABufferWorkspace that a renderer
 // keeps between frames.
-#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
-
 #include <time.h>
 
 #include <algorithm>
@@ -26,6 +25,7 @@
 #include "raster/detail/bin.h"
 #include "raster/detail/clusters.h"
 #include "raster/detail/frame.h"
+#include "raster/detail/prefetch.h"
 #include "raster/detail/simd.h"
 #include "raster/raster.h"
 
@@ -285,7 +285,7 @@ void RunTile(const ABufferFrame& f, const ABufferContext& context, int tile) {
 void AppendRun(const Fragment* run, const Fragment* run_end, std::vector<Fragment>& out) {
   const auto* next = reinterpret_cast<const char*>(run_end);
   const std::size_t bytes = static_cast<std::size_t>(run_end - run) * sizeof(Fragment);
-  for (std::size_t at = 0; at < bytes; at += 64) __builtin_prefetch(next + at);
+  for (std::size_t at = 0; at < bytes; at += 64) PrefetchLine(next + at);
   out.insert(out.end(), run, run_end);
 }
 

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "raster/detail/abuffer_run.h"
+#include "raster/detail/prefetch.h"
 
 namespace tessera::raster::detail {
 
@@ -416,8 +417,8 @@ constexpr std::size_t kPrefetchAhead = 4;
 // other triangles (a few hundred of them, which stay in L2 meanwhile).
 void PrefetchTriangle(const RasterTriangle* t) {
   const auto* bytes = reinterpret_cast<const char*>(t);
-  for (std::size_t at = 0; at < sizeof(RasterTriangle); at += 64) __builtin_prefetch(bytes + at);
-  __builtin_prefetch(bytes + sizeof(RasterTriangle) - 1);
+  for (std::size_t at = 0; at < sizeof(RasterTriangle); at += 64) PrefetchLine(bytes + at);
+  PrefetchLine(bytes + sizeof(RasterTriangle) - 1);
 }
 
 // The tile's triangles by the sub-tiles their boxes touch (columns × rows of
@@ -447,7 +448,7 @@ SubTileSort SortIntoSubTiles(const std::vector<ABufferTriangle>& triangles, cons
   SubTileSort out;
   for (std::uint32_t i = 0; i < triangles.size(); ++i) {
     if (i + kSortAhead < triangles.size()) {
-      __builtin_prefetch(&triangles[i + kSortAhead].triangle->px_min);
+      PrefetchLine(&triangles[i + kSortAhead].triangle->px_min);
     }
     const RasterTriangle& t = *triangles[i].triangle;
     if (i > 0 && triangles[i].alpha < 1.0f && triangles[i].mesh_id == triangles[i - 1].mesh_id &&

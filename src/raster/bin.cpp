@@ -24,7 +24,7 @@ TileGrid MakeTileGrid(int width, int height, int tile_px) {
 
 namespace {
 
-// Either record type: both keep the pixel box in the same fields.
+// Any record type or PixelBox: all keep the pixel box in the same fields.
 template <class Record>
 TileSpan TilesOf(const TileGrid& grid, const Record& t) {
   const int px_min = t.px_min, px_max = t.px_max, py_min = t.py_min, py_max = t.py_max;
@@ -52,18 +52,19 @@ void RestoreBegins(std::vector<std::uint32_t>& begin) {
   begin[0] = 0;
 }
 
-template <class Records>
-void BinRecords(const TileGrid& grid, const Records& triangles, ChunkBins& bins) {
+// Bins records [0, n) whose boxes box_of(i) gives.
+template <class BoxOf>
+void BinRecords(const TileGrid& grid, std::size_t n, BoxOf&& box_of, ChunkBins& bins) {
   const int num_tiles = grid.num_tiles();
   bins.tiles_x = grid.tiles_x;
   bins.begin.assign(static_cast<std::size_t>(num_tiles) + 1, 0);
   bins.row_begin.assign(static_cast<std::size_t>(grid.tiles_y) + 1, 0);
-  bins.rects.resize(triangles.size());
+  bins.rects.resize(n);
   bins.num_large = 0;
   std::uint32_t* count = bins.begin.data() + 1;
   std::uint32_t* row_count = bins.row_begin.data() + 1;
-  for (std::size_t i = 0; i < triangles.size(); ++i) {
-    const TileSpan r = TilesOf(grid, triangles[i]);
+  for (std::size_t i = 0; i < n; ++i) {
+    const TileSpan r = TilesOf(grid, box_of(i));
     bins.rects[i] = r;
     if (IsLarge(grid, r)) {
       ++bins.num_large;
@@ -80,7 +81,7 @@ void BinRecords(const TileGrid& grid, const Records& triangles, ChunkBins& bins)
   bins.large.resize(bins.row_begin[grid.tiles_y]);
   // Fill with a running cursor per tile and per row, in index order, so
   // every list increases.
-  for (std::size_t i = 0; i < triangles.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     const TileSpan r = bins.rects[i];
     const auto index = static_cast<std::uint32_t>(i);
     if (IsLarge(grid, r)) {
@@ -103,12 +104,28 @@ void BinRecords(const TileGrid& grid, const Records& triangles, ChunkBins& bins)
 
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins) {
-  BinRecords(grid, triangles, bins);
+  BinRecords(
+      grid, triangles.size(), [&](std::size_t i) -> const RasterTriangle& { return triangles[i]; },
+      bins);
 }
 
-void BinTriangles(const TileGrid& grid, const CompactVector& triangles,
-                  ChunkBins& bins) {
-  BinRecords(grid, triangles, bins);
+void BinTriangles(const TileGrid& grid, const CompactVector& triangles, ChunkBins& bins) {
+  BinRecords(
+      grid, triangles.size(), [&](std::size_t i) -> const CompactTriangle& { return triangles[i]; },
+      bins);
+}
+
+void BinTriangles(const TileGrid& grid, int bits, const SmallVector& small,
+                  const CompactVector& wide, ChunkBins& bins) {
+  BinRecords(
+      grid, small.size(),
+      [&](std::size_t i) {
+        const SmallRecord& s = small[i];
+        if (!s.wide()) return SmallRecordBox(s, bits, grid.width, grid.height);
+        const CompactTriangle& c = wide[s.prim];
+        return PixelBox{c.px_min, c.px_max, c.py_min, c.py_max};
+      },
+      bins);
 }
 
 }  // namespace tessera::raster::detail

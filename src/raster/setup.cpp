@@ -291,6 +291,17 @@ CompactTriangle MakeCompact(const RasterTriangle& t) {
   return c;
 }
 
+void AddCompact(const CompactTriangle& c, int bits, SetupBatch& batch) {
+  if (FitsSmallRecord(c, bits)) {
+    FillSmallRecord(c, bits, batch.small.emplace_back());
+    return;
+  }
+  SmallRecord& stub = batch.small.emplace_back();
+  stub.x[0] = kWideRecord;
+  stub.prim = static_cast<std::uint32_t>(batch.compact.size());
+  batch.compact.push_back(c);
+}
+
 void CompactRecords(const SetupContext& context, std::size_t first, SetupBatch& batch) {
   if (!context.compact) return;
   std::vector<RasterTriangle>& full = batch.triangles;
@@ -298,10 +309,12 @@ void CompactRecords(const SetupContext& context, std::size_t first, SetupBatch& 
   for (std::size_t i = first; i < full.size(); ++i) {
     const RasterTriangle& t = full[i];
     if (t.px_min > t.px_max || t.py_min > t.py_max) continue;
-    CompactTriangle& c = batch.compact.emplace_back(MakeCompact(t));
-    if (t.fast.finite) continue;
-    if (kept != i) full[kept] = t;
-    c.full = static_cast<std::uint32_t>(kept++);
+    CompactTriangle c = MakeCompact(t);
+    if (!t.fast.finite) {
+      if (kept != i) full[kept] = t;
+      c.full = static_cast<std::uint32_t>(kept++);
+    }
+    AddCompact(c, context.subpixel_bits, batch);
   }
   full.resize(kept);
 }

@@ -307,13 +307,21 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, const SetupContext&
 // append), from the lanes; a box clamped away stores nothing. Lanes whose
 // fast terms are not finite take the scalar code instead (compact lanes
 // carry no 1/w for their full record).
-void AppendCompact(const Lanes& l, int j, std::uint32_t prim, SetupBatch& batch) {
+void AppendCompact(const Lanes& l, int j, std::uint32_t prim, int bits, SetupBatch& batch) {
   if (l.px_min[j] > l.px_max[j] || l.py_min[j] > l.py_max[j]) return;
-  CompactTriangle& c = batch.compact.emplace_back();
-  // Vertex k is the start of edge k + 1 (MakeTriangleEdges).
+  // Vertex k is the start of edge k + 2 (MakeTriangleEdges).
+  const std::int64_t x[3] = {l.x0[2][j], l.x0[0][j], l.x0[1][j]};
+  const std::int64_t y[3] = {l.y0[2][j], l.y0[0][j], l.y0[1][j]};
+  if (ExtentFitsSmallRecord(std::min({x[0], x[1], x[2]}), std::max({x[0], x[1], x[2]}),
+                            std::min({y[0], y[1], y[2]}), std::max({y[0], y[1], y[2]}), bits)) {
+    FillSmallRecord(x, y, static_cast<int>(l.px_min[j]), static_cast<int>(l.py_min[j]), bits, prim,
+                    l.z0[j], l.dz1[j], l.dz2[j], batch.small.emplace_back());
+    return;
+  }
+  CompactTriangle c;
   for (int k = 0; k < 3; ++k) {
-    c.x[k] = static_cast<std::int32_t>(l.x0[(k + 2) % 3][j]);
-    c.y[k] = static_cast<std::int32_t>(l.y0[(k + 2) % 3][j]);
+    c.x[k] = static_cast<std::int32_t>(x[k]);
+    c.y[k] = static_cast<std::int32_t>(y[k]);
   }
   c.prim = prim;
   c.z0 = l.z0[j];
@@ -325,6 +333,7 @@ void AppendCompact(const Lanes& l, int j, std::uint32_t prim, SetupBatch& batch)
   c.px_max = static_cast<std::uint16_t>(l.px_max[j]);
   c.py_min = static_cast<std::uint16_t>(l.py_min[j]);
   c.py_max = static_cast<std::uint16_t>(l.py_max[j]);
+  AddCompact(c, bits, batch);
 }
 
 void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
@@ -341,7 +350,7 @@ void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
       switch (scalar ? kLaneScalar : out.fate[j]) {
         case kLaneRasterized:
           if (context.compact) {
-            AppendCompact(out, j, prim, batch);
+            AppendCompact(out, j, prim, context.subpixel_bits, batch);
           } else {
             AppendRecord(out, j, prim, context, batch.triangles);
           }

@@ -11,7 +11,6 @@
 #define HWY_TARGET_INCLUDE "raster/simd.cpp"
 #include "raster/detail/simd.h"
 
-#include <hwy/cache_control.h>
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
@@ -22,6 +21,7 @@
 #include <vector>
 
 #include "raster/detail/fixed.h"
+#include "raster/detail/prefetch.h"
 #include "raster/detail/rows32-inl.h"
 #include "raster/detail/tiled.h"
 
@@ -509,24 +509,25 @@ void SmallTriangle(const RasterTriangle& t, std::uint32_t mesh_id, const TileInp
   counts.written += written;
 }
 
-// Bin entries between the depth prefetch of a triangle and its use (and
-// again between the record prefetch and the depth prefetch): a few triangles
-// of work cover a memory latency.
-constexpr std::uint32_t kPrefetchAhead = 4;
-// Rows of a box whose depth is prefetched (a box row is one or two lines).
-constexpr int kPrefetchRows = 16;
+// Bin entries between a record's prefetch and its use: a few triangles of
+// work cover a memory latency. The depth under a record's box is not
+// prefetched: its lines mostly are in cache (the tile's depth is 64 KB) and
+// prefetching them cost more than it saved (docs/performance.md).
+constexpr std::uint32_t kPrefetchAhead = 8;
 
 // The lines of the record the tile stage reads (records are line-aligned).
 void PrefetchRecord(const RasterTriangle& t, std::size_t bytes) {
   const auto* p = reinterpret_cast<const char*>(&t);
-  for (std::size_t b = 0; b < bytes; b += 64) hwy::Prefetch(p + b);
+  for (std::size_t b = 0; b < bytes; b += 64) PrefetchLine(p + b);
 }
 
 // The lines the tile stage reads of bin entry i's record: its compact line,
 // or `record_bytes` of its full record.
 void PrefetchEntry(const ChunkView& chunk, std::uint32_t i, std::size_t record_bytes) {
-  if (chunk.compact != nullptr) {
-    hwy::Prefetch(chunk.compact + i);
+  if (chunk.small != nullptr) {
+    PrefetchLine(chunk.small + i);
+  } else if (chunk.compact != nullptr) {
+    PrefetchLine(chunk.compact + i);
   } else {
     PrefetchRecord(chunk.triangles[i], record_bytes);
   }
@@ -537,24 +538,22 @@ std::size_t RecordBytes(const TileInput& input) {
   return input.context->precision == Precision::kFast ? kFastRecordBytes : kExactRecordBytes;
 }
 
-// Either record type: both keep the pixel box in the same fields.
-template <class Record>
-void PrefetchDepth(const Record& t, const TileInput& input) {
-  const int x0 = std::max<int>(t.px_min, input.x0), x1 = std::min<int>(t.px_max, input.x1);
-  const int y0 = std::max<int>(t.py_min, input.y0);
-  const int y1 = std::min({static_cast<int>(t.py_max), input.y1, y0 + kPrefetchRows - 1});
-  const VisibilityBuffer& vis = *input.visibility;
-  for (int y = y0; y <= y1; ++y) {
-    const float* row = vis.depth.data() + vis.Index(x0, y, 0);
-    hwy::Prefetch(row);
-    hwy::Prefetch(vis.depth.data() + vis.Index(x1, y, 0));
+// The record of bin entry i: the chunk's own, or (compact records) the
+// small record or the wide one its stub indexes, expanded into `scratch`, or
+// the full one a wide record indexes.
+const RasterTriangle& Record(const ChunkView& chunk, std::uint32_t i, const TileInput& input,
+                             RasterTriangle& scratch) {
+  if (chunk.small != nullptr) {
+    const SmallRecord& s = chunk.small[i];
+    if (!s.wide()) {
+      ExpandSmall(s, input.context->subpixel_bits, input.context->width, input.viewport_height,
+                  scratch);
+      return scratch;
+    }
+    i = s.prim;
+  } else if (chunk.compact == nullptr) {
+    return chunk.triangles[i];
   }
-}
-
-// The record of bin entry i: the chunk's own, or (compact records) the full
-// one a compact record indexes, or the compact one expanded into `scratch`.
-const RasterTriangle& Record(const ChunkView& chunk, std::uint32_t i, RasterTriangle& scratch) {
-  if (chunk.compact == nullptr) return chunk.triangles[i];
   const CompactTriangle& c = chunk.compact[i];
   if (c.full != kNoFullRecord) return chunk.triangles[c.full];
   ExpandCompact(c, scratch);
@@ -568,21 +567,12 @@ void ReplayTriangles(const ChunkView& chunk, const std::uint32_t* index, std::si
   const std::size_t record_bytes = RecordBytes(input);
   RasterTriangle expanded;
   for (std::size_t k = 0; k < n; ++k) {
-    // The set-up triangles of a pass (megabytes) and the tile's depth have
-    // mostly left the cache when the tile runs: fetch the record's lines the
-    // stage reads (one compact line; 3 full ones under fast, 4 under exact)
-    // 2·kPrefetchAhead entries ahead, and the depth under the box of the one
-    // kPrefetchAhead ahead (its record arrived by now).
-    if (k + 2 * kPrefetchAhead < n) PrefetchEntry(chunk, index[k + 2 * kPrefetchAhead], record_bytes);
-    if (k + kPrefetchAhead < n) {
-      const std::uint32_t ahead = index[k + kPrefetchAhead];
-      if (chunk.compact != nullptr) {
-        PrefetchDepth(chunk.compact[ahead], input);
-      } else {
-        PrefetchDepth(chunk.triangles[ahead], input);
-      }
-    }
-    const RasterTriangle& t = Record(chunk, index[k], expanded);
+    // The set-up triangles of a pass (megabytes) have mostly left the cache
+    // when the tile runs: fetch the record's lines the stage reads (one
+    // small or compact line; 3 full ones under fast, 4 under exact)
+    // kPrefetchAhead entries ahead.
+    if (k + kPrefetchAhead < n) PrefetchEntry(chunk, index[k + kPrefetchAhead], record_bytes);
+    const RasterTriangle& t = Record(chunk, index[k], input, expanded);
     const PixelRect box{std::max(t.px_min, input.x0), std::min(t.px_max, input.x1),
                         std::max(t.py_min, input.y0), std::min(t.py_max, input.y1)};
     if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) * tab.num_samples <= kDirectSamples) {
@@ -609,11 +599,11 @@ void PrefetchBinStart(const ChunkView& chunk, const TileInput& input, bool recor
   const std::uint32_t* refs = bins.refs.data() + bins.begin[input.tile];
   const std::uint32_t n = bins.begin[input.tile + 1] - bins.begin[input.tile];
   if (!records) {
-    if (n > 0) hwy::Prefetch(refs);
+    if (n > 0) PrefetchLine(refs);
     return;
   }
   const std::size_t record_bytes = RecordBytes(input);
-  for (std::uint32_t k = 0; k < std::min(n, 2 * kPrefetchAhead); ++k) {
+  for (std::uint32_t k = 0; k < std::min(n, kPrefetchAhead); ++k) {
     PrefetchEntry(chunk, refs[k], record_bytes);
   }
 }

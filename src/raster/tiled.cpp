@@ -8,8 +8,8 @@
 // visit, while they are in cache, and a last pass clears the tiles no
 // triangle touched, so the frame's buffer is written once; the frame's other
 // memory lives in a TiledWorkspace that a renderer keeps between frames.
-// Under the fast contract (and without the hierarchical depth test, which
-// reads the exact plane) setup stores one-line compact records.
+// Under the fast contract setup stores 32-byte records (64 bytes for the
+// few triangles too wide for them).
 #include <algorithm>
 #include <chrono>
 #include <exception>
@@ -75,12 +75,11 @@ struct ChunkState {
 
 }  // namespace
 
-// Compact records of this many chunks share one 2 MiB huge page.
-constexpr std::size_t kChunksPerHugePage =
-    kHugePageBytes / (kChunkTriangles * sizeof(CompactTriangle));
-static_assert(kChunksPerHugePage * kChunkTriangles * sizeof(CompactTriangle) == kHugePageBytes);
+// Small records of this many chunks share one 2 MiB huge page.
+constexpr std::size_t kChunksPerHugePage = kHugePageBytes / (kChunkTriangles * sizeof(SmallRecord));
+static_assert(kChunksPerHugePage * kChunkTriangles * sizeof(SmallRecord) == kHugePageBytes);
 
-// One huge page of compact-record slices (raw storage: the chunks' vectors
+// One huge page of small-record slices (raw storage: the chunks' vectors
 // construct their records in it).
 struct RecordPage {
   void* data = AllocateHugePages(kHugePageBytes);
@@ -88,8 +87,8 @@ struct RecordPage {
   RecordPage(const RecordPage&) = delete;
   RecordPage& operator=(const RecordPage&) = delete;
   ~RecordPage() { FreeHugePages(data, kHugePageBytes); }
-  CompactTriangle* Slice(std::size_t i) const {
-    return static_cast<CompactTriangle*>(data) + i * kChunkTriangles;
+  SmallRecord* Slice(std::size_t i) const {
+    return static_cast<SmallRecord*>(data) + i * kChunkTriangles;
   }
 };
 
@@ -129,9 +128,10 @@ std::size_t TiledWorkspace::bytes() const {
   }
   for (const ChunkState& c : m.states) {
     // Compact records in a record page are counted with the page.
-    const bool in_page = c.batch.compact.data() == c.batch.compact.get_allocator().slice;
+    const bool in_page = c.batch.small.data() == c.batch.small.get_allocator().slice;
     n += c.batch.triangles.capacity() * sizeof(RasterTriangle) +
-         (in_page ? 0 : c.batch.compact.capacity() * sizeof(CompactTriangle)) + c.bins.bytes();
+         (in_page ? 0 : c.batch.small.capacity() * sizeof(SmallRecord)) +
+         c.batch.compact.capacity() * sizeof(CompactTriangle) + c.bins.bytes();
   }
   return n;
 }
@@ -203,7 +203,7 @@ void BinChunk(const Frame& f, ChunkState& state, std::size_t slot) {
   std::vector<TileSpan>* spans = slot < f.memory->spans.size() ? &f.memory->spans[slot] : nullptr;
   if (spans) std::swap(bins.rects, *spans);
   if (f.context.compact) {
-    BinTriangles(f.grid, state.batch.compact, bins);
+    BinTriangles(f.grid, f.context.subpixel_bits, state.batch.small, state.batch.compact, bins);
   } else {
     BinTriangles(f.grid, state.batch.triangles, bins);
   }
@@ -226,6 +226,7 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
     const Chunk& c = f.memory->chunks[first + k];
     ChunkState& state = states[k];
     state.batch.triangles.clear();
+    state.batch.small.clear();
     state.batch.compact.clear();
     // The worker's scratch for the duration of this chunk: its vertex
     // window and its tile spans.
@@ -316,7 +317,8 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
     const SetupBatch& batch = states[k].batch;
     chunks[k] =
         ChunkView{batch.triangles.data(), f.context.compact ? batch.compact.data() : nullptr,
-                  &states[k].bins, f.memory->chunks[first + k].instance};
+                  f.context.compact ? batch.small.data() : nullptr, &states[k].bins,
+                  f.memory->chunks[first + k].instance};
   }
   std::vector<TileCounts>& tile_counts = f.memory->tile_counts;
   std::vector<std::uint8_t>& cleared = f.memory->cleared;
@@ -341,6 +343,7 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
     input.y0 = rect.y0;
     input.x1 = rect.x1;
     input.y1 = rect.y1;
+    input.viewport_height = g.height;
     input.early_depth = f.options->hierarchical_depth && f.options->depth_test;
     input.chunks = chunks.data();
     input.num_chunks = chunks.size();
@@ -352,7 +355,8 @@ void TilePass(Frame& f, std::size_t first, std::size_t count,
 // records (one per triangle unless clipping fans it, of either kind) fit
 // kPassRecordBytes, at least one.
 std::size_t PassEnd(const std::vector<Chunk>& chunks, std::size_t first, bool compact) {
-  const std::size_t per_record = compact ? sizeof(CompactTriangle) : sizeof(RasterTriangle);
+  // Wide records (a stub and 64 bytes) are few: counted as small ones.
+  const std::size_t per_record = compact ? sizeof(SmallRecord) : sizeof(RasterTriangle);
   const auto record_bytes = [&](std::size_t k) {
     return (chunks[k].end - chunks[k].begin) * per_record;
   };
@@ -396,9 +400,9 @@ void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stat
         if (index / kChunksPerHugePage >= pages.size()) {
           pages.push_back(std::make_unique<RecordPage>());
         }
-        batch.compact = CompactVector(SliceAllocator<CompactTriangle>(
+        batch.small = SmallVector(SliceAllocator<SmallRecord>(
             pages[index / kChunksPerHugePage]->Slice(index % kChunksPerHugePage), kChunkTriangles));
-        batch.compact.reserve(kChunkTriangles);
+        batch.small.reserve(kChunkTriangles);
       } else {
         batch.triangles.reserve(kChunkTriangles);
       }
@@ -409,6 +413,13 @@ void RunPasses(Frame& f, VisibilityBuffer& out, SetupCounts& counts, Stats& stat
       states[k].batch.counts = SetupCounts{};
       stats.Add("bins.refs", static_cast<std::int64_t>(states[k].bins.refs.size()));
       stats.Add("bins.large", states[k].bins.num_large);
+      if (f.context.compact) {
+        const SetupBatch& batch = states[k].batch;
+        const auto wide = static_cast<std::int64_t>(batch.compact.size());
+        stats.Add("records.small", static_cast<std::int64_t>(batch.small.size()) - wide);
+        stats.Add("records.wide", wide);
+        stats.Add("records.full", static_cast<std::int64_t>(batch.triangles.size()));
+      }
     }
     TilePass(f, first, count, states, out, stats);
     first += count;

@@ -31,7 +31,8 @@ scene::Mesh MixedTriangles(std::mt19937_64& rng, int n) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   scene::Mesh m;
   for (int t = 0; t < n; ++t) {
-    const double size = t % 7 == 0 ? 1.0 : t % 3 == 0 ? 0.15 : 0.04;
+    // A few wider than a small record holds (128 pixels at 8 sub-pixel bits).
+    const double size = t % 97 == 0 ? 6.0 : t % 7 == 0 ? 1.0 : t % 3 == 0 ? 0.15 : 0.04;
     const glm::dvec3 c(u(rng) * 3.5, u(rng) * 2.2, -3.0 + 0.5 * u(rng));
     testing::AddTriangle(m, c + size * glm::dvec3(u(rng), u(rng), u(rng)),
                          c + size * glm::dvec3(u(rng), u(rng), u(rng)),
@@ -62,6 +63,7 @@ TileRun RunTiles(const detail::TileKernel& kernel, const detail::SampleContext& 
     input.y0 = tile / grid.tiles_x * grid.tile_px;
     input.x1 = std::min(input.x0 + grid.tile_px, grid.width) - 1;
     input.y1 = std::min(input.y0 + grid.tile_px, grid.height) - 1;
+    input.viewport_height = grid.height;
     input.chunks = &chunk;
     input.num_chunks = 1;
     kernel.run(input, run.counts);
@@ -100,13 +102,17 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
         compact.triangles = full.triangles;
         setup.compact = true;
         detail::CompactRecords(setup, 0, compact);
+        // Full records under the wide ones that overflowed, wide ones under
+        // their stubs, and small ones.
         ASSERT_GT(compact.triangles.size(), 0u);
         ASSERT_LT(compact.triangles.size(), compact.compact.size());
+        ASSERT_LT(compact.compact.size() * 4, compact.small.size());
 
         const detail::TileGrid grid = detail::MakeTileGrid(s.width, s.height, 32);
         detail::ChunkBins full_bins, compact_bins;
         detail::BinTriangles(grid, full.triangles, full_bins);
-        detail::BinTriangles(grid, compact.compact, compact_bins);
+        detail::BinTriangles(grid, setup.subpixel_bits, compact.small, compact.compact,
+                             compact_bins);
         EXPECT_EQ(full_bins.refs.size(), compact_bins.refs.size());
         EXPECT_EQ(full_bins.num_large, compact_bins.num_large);
 
@@ -115,10 +121,11 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
                                             Precision::kFast};
         const TileRun a =
             RunTiles(kernel, context, grid, pattern,
-                     detail::ChunkView{full.triangles.data(), nullptr, &full_bins, 0});
-        const TileRun b = RunTiles(
-            kernel, context, grid, pattern,
-            detail::ChunkView{compact.triangles.data(), compact.compact.data(), &compact_bins, 0});
+                     detail::ChunkView{full.triangles.data(), nullptr, nullptr, &full_bins, 0});
+        const TileRun b =
+            RunTiles(kernel, context, grid, pattern,
+                     detail::ChunkView{compact.triangles.data(), compact.compact.data(),
+                                       compact.small.data(), &compact_bins, 0});
         EXPECT_GT(a.counts.written, 0);
         EXPECT_EQ(a.counts.written, b.counts.written);
         EXPECT_EQ(a.counts.direct, b.counts.direct);
@@ -133,6 +140,72 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
         EXPECT_TRUE(a.out.mesh_id == b.out.mesh_id);
         EXPECT_TRUE(a.out.prim_id == b.out.prim_id);
       }
+    }
+  }
+}
+
+TEST(RasterCompact, SmallRecordsExpandAsTheirCompactOnes) {
+  // Boxes clamped at the viewport's near edges (vertices left of and above
+  // it, negative offsets) and far edges, at 4, 8 and 12 sub-pixel bits: a
+  // small record rebuilds the edges, box, fast terms and 2A that its
+  // compact record gives, field by field; those too wide get a stub.
+  std::mt19937_64 rng(77);
+  scene::Scene s = testing::MakeScene(160, 96, Camera90());
+  const scene::Mesh mesh = MixedTriangles(rng, 1500);
+  const std::string where = "small records";
+  for (const int bits : {4, 8, 12}) {
+    SCOPED_TRACE("bits " + std::to_string(bits));
+    RenderOptions options;
+    options.precision = Precision::kFast;
+    options.subpixel_bits = bits;
+    const SamplePattern pattern = SamplePattern::Center();
+    detail::SetupContext setup = detail::MakeSetupContext(s, options, pattern);
+    const glm::dmat4 mvp = detail::ViewProjection(s, options);
+    detail::SetupBatch batch;
+    detail::SetupTriangles(setup, {&mesh, nullptr, 0, mesh.num_triangles(), &where, &mvp}, batch);
+    int small = 0, wide = 0, clamped = 0;
+    for (const detail::RasterTriangle& t : batch.triangles) {
+      if (t.px_min > t.px_max || t.py_min > t.py_max || !t.fast.finite) continue;
+      const detail::CompactTriangle c = detail::MakeCompact(t);
+      if (!detail::FitsSmallRecord(c, bits)) {
+        ++wide;
+        continue;
+      }
+      ++small;
+      clamped += t.edges[0].x0 < 0 || t.edges[1].x0 < 0 || t.edges[2].x0 < 0 || t.edges[0].y0 < 0 ||
+                 t.edges[1].y0 < 0 || t.edges[2].y0 < 0;
+      detail::SmallRecord r;
+      detail::FillSmallRecord(c, bits, r);
+      ASSERT_FALSE(r.wide());
+      detail::RasterTriangle from_small, from_compact;
+      detail::ExpandSmall(r, bits, s.width, s.height, from_small);
+      detail::ExpandCompact(c, from_compact);
+      for (int e = 0; e < 3; ++e) {
+        const detail::Edge &a = from_small.edges[e], &b = t.edges[e];
+        EXPECT_EQ(a.x0, b.x0);
+        EXPECT_EQ(a.y0, b.y0);
+        EXPECT_EQ(a.dx, b.dx);
+        EXPECT_EQ(a.dy, b.dy);
+        EXPECT_EQ(a.bias, b.bias);
+      }
+      EXPECT_EQ(from_small.px_min, t.px_min);
+      EXPECT_EQ(from_small.px_max, t.px_max);
+      EXPECT_EQ(from_small.py_min, t.py_min);
+      EXPECT_EQ(from_small.py_max, t.py_max);
+      EXPECT_EQ(from_small.fast.z0, t.fast.z0);
+      EXPECT_EQ(from_small.fast.dz1, t.fast.dz1);
+      EXPECT_EQ(from_small.fast.dz2, t.fast.dz2);
+      EXPECT_EQ(from_small.fast.twice_area, t.fast.twice_area);
+      EXPECT_EQ(from_small.prim, t.prim);
+      EXPECT_EQ(from_compact.fast.twice_area, t.fast.twice_area);
+    }
+    EXPECT_GT(small, 500);
+    // At 12 bits a small record holds 7 pixels: few reach past an edge.
+    if (bits <= 8) {
+      EXPECT_GT(clamped, 0);
+    }
+    if (bits >= 8) {
+      EXPECT_GT(wide, 0);
     }
   }
 }

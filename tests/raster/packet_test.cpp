@@ -42,6 +42,13 @@ void ExpectSameBatch(const detail::SetupBatch& scalar, const detail::SetupBatch&
               0)
         << what << ": compact records";
   }
+  ASSERT_EQ(scalar.small.size(), packet.small.size()) << what;
+  if (!scalar.small.empty()) {
+    ASSERT_EQ(std::memcmp(scalar.small.data(), packet.small.data(),
+                          scalar.small.size() * sizeof(detail::SmallRecord)),
+              0)
+        << what << ": small records";
+  }
   const detail::SetupCounts& a = scalar.counts;
   const detail::SetupCounts& b = packet.counts;
   EXPECT_EQ(a.frustum, b.frustum) << what;
@@ -53,31 +60,45 @@ void ExpectSameBatch(const detail::SetupBatch& scalar, const detail::SetupBatch&
 }
 
 // The compact records of a batch stand for its full records (set up without
-// SetupContext::compact): in order, one per record whose box is not clamped
-// away; expanded, the same edges, box, fast terms and prim; a record whose
-// fast terms are not finite kept whole, byte for byte.
+// SetupContext::compact): in order, one small record or stub per record
+// whose box is not clamped away; expanded, the same edges, box, fast terms
+// (all but the bound, which a small record does not keep) and prim; a
+// record whose fast terms are not finite kept whole, byte for byte, under
+// its wide record.
 void ExpectCompactStandsFor(const detail::SetupBatch& full, const detail::SetupBatch& compact,
-                            const std::string& what) {
-  std::size_t next = 0;
+                            const detail::SetupContext& context, const std::string& what) {
+  std::size_t next = 0, wide = 0;
   for (const detail::RasterTriangle& t : full.triangles) {
     if (t.px_min > t.px_max || t.py_min > t.py_max) continue;
-    ASSERT_LT(next, compact.compact.size()) << what;
-    const detail::CompactTriangle& c = compact.compact[next++];
-    if (!t.fast.finite) {
-      ASSERT_LT(c.full, compact.triangles.size()) << what;
-      EXPECT_EQ(std::memcmp(&compact.triangles[c.full], &t, sizeof t), 0) << what;
-      continue;
-    }
-    ASSERT_EQ(c.full, detail::kNoFullRecord) << what;
+    ASSERT_LT(next, compact.small.size()) << what;
+    const detail::SmallRecord& s = compact.small[next++];
     detail::RasterTriangle e{};  // zeroed padding, as setup's records have
-    detail::ExpandCompact(c, e);
+    if (s.wide()) {
+      ASSERT_EQ(s.prim, wide++) << what;
+      ASSERT_LT(s.prim, compact.compact.size()) << what;
+      const detail::CompactTriangle& c = compact.compact[s.prim];
+      if (!t.fast.finite) {
+        ASSERT_LT(c.full, compact.triangles.size()) << what;
+        EXPECT_EQ(std::memcmp(&compact.triangles[c.full], &t, sizeof t), 0) << what;
+        continue;
+      }
+      ASSERT_EQ(c.full, detail::kNoFullRecord) << what;
+      EXPECT_FALSE(detail::FitsSmallRecord(c, context.subpixel_bits)) << what;
+      detail::ExpandCompact(c, e);
+      EXPECT_EQ(e.fast.bound, t.fast.bound) << what;
+    } else {
+      detail::ExpandSmall(s, context.subpixel_bits, context.width, context.height, e);
+    }
     EXPECT_EQ(std::memcmp(&e.edges, &t.edges, sizeof t.edges), 0) << what << " prim " << t.prim;
-    EXPECT_EQ(std::memcmp(&e.fast, &t.fast, sizeof t.fast), 0) << what << " prim " << t.prim;
+    EXPECT_EQ(std::tie(e.fast.z0, e.fast.dz1, e.fast.dz2, e.fast.twice_area, e.fast.finite),
+              std::tie(t.fast.z0, t.fast.dz1, t.fast.dz2, t.fast.twice_area, t.fast.finite))
+        << what << " prim " << t.prim;
     EXPECT_EQ(std::tie(e.px_min, e.px_max, e.py_min, e.py_max, e.prim),
               std::tie(t.px_min, t.px_max, t.py_min, t.py_max, t.prim))
         << what;
   }
-  EXPECT_EQ(next, compact.compact.size()) << what;
+  EXPECT_EQ(next, compact.small.size()) << what;
+  EXPECT_EQ(wide, compact.compact.size()) << what;
 }
 
 detail::ScreenPosition Corner(std::int64_t fx, std::int64_t fy, double x, double y, double d,
@@ -189,7 +210,7 @@ TEST(RasterPacket, SyntheticCornersMatchScalarSetupOnEveryTarget) {
               detail::SetupUnclipped(context, screen, slot, static_cast<std::uint32_t>(t),
                                      reference);
             }
-            if (compact) ExpectCompactStandsFor(scalar, reference, "synthetic corners");
+            if (compact) ExpectCompactStandsFor(scalar, reference, context, "synthetic corners");
             if (compact) full_records += reference.triangles.size();
             for (const std::int64_t target : targets) {
               context.target = target;
@@ -322,7 +343,7 @@ TEST(RasterPacket, SetupTrianglesMatchesScalarOnRandomScenesOnEveryTarget) {
           const std::string what = std::string(" bits ") + std::to_string(bits) + " depth " +
                                    std::string(ToString(depth)) + " samples " +
                                    std::to_string(samples) + (compact ? " compact" : "");
-          if (compact) ExpectCompactStandsFor(full, scalar, "scalar" + what);
+          if (compact) ExpectCompactStandsFor(full, scalar, context, "scalar" + what);
           for (const std::int64_t target : targets) {
             ExpectSameBatch(scalar, run(target), hwy::TargetName(target) + what);
           }

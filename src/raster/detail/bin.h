@@ -86,8 +86,11 @@ struct ChunkBins {
 void BinTriangles(const TileGrid& grid, const std::vector<RasterTriangle>& triangles,
                   ChunkBins& bins);
 /// The same for compact records (indices into them).
-void BinTriangles(const TileGrid& grid, const CompactVector& triangles,
-                  ChunkBins& bins);
+void BinTriangles(const TileGrid& grid, const CompactVector& triangles, ChunkBins& bins);
+/// The same for a batch's small records and stubs (indices into `small`),
+/// with `bits` sub-pixel bits.
+void BinTriangles(const TileGrid& grid, int bits, const SmallVector& small,
+                  const CompactVector& wide, ChunkBins& bins);
 
 /// One tile's bin of one chunk in replay order: the two-way merge of the
 /// tile's references and the large entries of its row whose columns contain

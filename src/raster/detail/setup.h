@@ -21,6 +21,7 @@
 //     true surface), or through the snapped positions if those are collinear.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -127,6 +128,114 @@ inline void ExpandCompact(const CompactTriangle& c, RasterTriangle& t) {
   t.fast.bound = c.bound;
   t.fast.finite = true;
   t.prim = c.prim;
+}
+
+/// A pixel box, inclusive (px_min > px_max: empty), as records keep it.
+struct PixelBox {
+  int px_min = 0, px_max = -1, py_min = 0, py_max = -1;
+};
+
+/// The 32-byte record of the z-buffer under the fast contract, for a
+/// triangle whose extent (the larger side of its snapped vertices' box)
+/// plus a pixel is below 2^15 fixed-point units (micro and small triangles,
+/// and any whose edge values then fit int32) and whose fast terms are
+/// finite. The vertices are kept relative to the origin of its pixel box,
+/// (ox, oy)·2^bits, in int16: setup's box is max(0, lo >> bits), so an
+/// offset lies in (-2^15, 2^15) (0 <= offset < extent + 2^bits unless the
+/// box was clamped at 0, then |offset| <= extent). The box's far corner
+/// and 2A follow from the vertices (SmallRecordBox, ExpandSmall). Any other
+/// triangle gets a stub here, x[0] == kWideRecord (an offset never takes
+/// that value), whose `prim` indexes the chunk's 64-byte CompactTriangles,
+/// so that a bin indexes one array in submission order.
+inline constexpr std::int16_t kWideRecord = -32768;
+struct alignas(32) SmallRecord {
+  std::uint16_t ox = 0, oy = 0;
+  std::int16_t x[3] = {}, y[3] = {};
+  std::uint32_t prim = 0;
+  float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f;
+
+  bool wide() const { return x[0] == kWideRecord; }
+};
+static_assert(sizeof(SmallRecord) == 32, "two small records share a cache line");
+
+/// Whether a triangle whose snapped vertices' box is [lo, hi] (fixed
+/// point) fits a SmallRecord: its extent plus a pixel below 2^15 units.
+inline bool ExtentFitsSmallRecord(std::int64_t lo_x, std::int64_t hi_x, std::int64_t lo_y,
+                                  std::int64_t hi_y, int bits) {
+  return std::max(hi_x - lo_x, hi_y - lo_y) + (std::int64_t{1} << bits) < (std::int64_t{1} << 15);
+}
+
+/// Whether a compact record fits a SmallRecord (the extent, and finite fast
+/// terms: no full record).
+inline bool FitsSmallRecord(const CompactTriangle& c, int bits) {
+  return c.full == kNoFullRecord && ExtentFitsSmallRecord(std::min({c.x[0], c.x[1], c.x[2]}),
+                                                          std::max({c.x[0], c.x[1], c.x[2]}),
+                                                          std::min({c.y[0], c.y[1], c.y[2]}),
+                                                          std::max({c.y[0], c.y[1], c.y[2]}), bits);
+}
+
+/// Fills `s` (in place: a record built elsewhere and copied would be read
+/// back in 16-byte loads over narrower stores, which stalls) with the
+/// triangle of snapped vertices (x[k], y[k]), pixel box origin (ox, oy),
+/// prim id and fast terms; the extent must fit (ExtentFitsSmallRecord).
+inline void FillSmallRecord(const std::int64_t x[3], const std::int64_t y[3], int ox, int oy,
+                            int bits, std::uint32_t prim, float z0, float dz1, float dz2,
+                            SmallRecord& s) {
+  s.ox = static_cast<std::uint16_t>(ox);
+  s.oy = static_cast<std::uint16_t>(oy);
+  for (int k = 0; k < 3; ++k) {
+    s.x[k] = static_cast<std::int16_t>(x[k] - (std::int64_t{ox} << bits));
+    s.y[k] = static_cast<std::int16_t>(y[k] - (std::int64_t{oy} << bits));
+  }
+  s.prim = prim;
+  s.z0 = z0;
+  s.dz1 = dz1;
+  s.dz2 = dz2;
+}
+
+/// The small record of a compact one that fits it.
+inline void FillSmallRecord(const CompactTriangle& c, int bits, SmallRecord& s) {
+  const std::int64_t x[3] = {c.x[0], c.x[1], c.x[2]}, y[3] = {c.y[0], c.y[1], c.y[2]};
+  FillSmallRecord(x, y, c.px_min, c.py_min, bits, c.prim, c.z0, c.dz1, c.dz2, s);
+}
+
+/// The pixel box setup gave the triangle of a small record (not a stub) in
+/// a viewport of width × height: from its origin to the vertices' largest
+/// pixel, clamped.
+inline PixelBox SmallRecordBox(const SmallRecord& s, int bits, int width, int height) {
+  const int hi_x = (int{s.ox} << bits) + std::max({s.x[0], s.x[1], s.x[2]});
+  const int hi_y = (int{s.oy} << bits) + std::max({s.y[0], s.y[1], s.y[2]});
+  return PixelBox{s.ox, std::min(width - 1, hi_x >> bits), s.oy,
+                  std::min(height - 1, hi_y >> bits)};
+}
+
+/// The record a small one stands for, as ExpandCompact (2A from the
+/// vertices exactly as SetFastDepth computes it; `fast.bound` is not kept:
+/// nothing the tile stage does with a small record reads it).
+inline void ExpandSmall(const SmallRecord& s, int bits, int width, int height, RasterTriangle& t) {
+  const std::int64_t origin_x = std::int64_t{s.ox} << bits;
+  const std::int64_t origin_y = std::int64_t{s.oy} << bits;
+  t.edges = MakeTriangleEdges({FixedPoint{origin_x + s.x[0], origin_y + s.y[0]},
+                               FixedPoint{origin_x + s.x[1], origin_y + s.y[1]},
+                               FixedPoint{origin_x + s.x[2], origin_y + s.y[2]}});
+  const PixelBox box = SmallRecordBox(s, bits, width, height);
+  t.px_min = box.px_min;
+  t.px_max = box.px_max;
+  t.py_min = box.py_min;
+  t.py_max = box.py_max;
+  t.fast.z0 = s.z0;
+  t.fast.dz1 = s.dz1;
+  t.fast.dz2 = s.dz2;
+  // The doubled area (edge 0 at vertex 0), from the offsets in int32: each
+  // difference is below 2^15, so each product is below 2^30 and the result,
+  // the exact integer SetFastDepth converts, fits; an int32 converts to the
+  // same float directly as through double (which holds it exactly).
+  const std::int32_t ax = s.x[1] - s.x[0], ay = s.y[1] - s.y[0];
+  const std::int32_t bx = s.x[2] - s.x[0], by = s.y[2] - s.y[0];
+  t.fast.twice_area = static_cast<float>(ax * by - ay * bx);
+  t.fast.bound = 0.0;
+  t.fast.finite = true;
+  t.prim = s.prim;
 }
 
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
@@ -254,12 +363,17 @@ struct SliceAllocator {
 
 /// A batch's compact records.
 using CompactVector = std::vector<CompactTriangle, SliceAllocator<CompactTriangle>>;
+/// A batch's small records.
+using SmallVector = std::vector<SmallRecord, SliceAllocator<SmallRecord>>;
 
 struct SetupBatch {
   /// The records, or with SetupContext::compact the full records that the
   /// compact ones point to (CompactTriangle::full).
   std::vector<RasterTriangle> triangles;
-  CompactVector compact;  ///< with SetupContext::compact
+  /// With SetupContext::compact: the batch's records in submission order,
+  /// small ones or stubs of the wide (`compact`) ones.
+  SmallVector small;
+  CompactVector compact;  ///< with SetupContext::compact: the wide records
   SetupCounts counts;
   std::vector<geometry::ClipVertex> polygon, scratch;
   VertexWindow window;
@@ -346,6 +460,10 @@ void IndexRange(std::int64_t target, const std::uint32_t* ids, std::size_t n,
 void SetupUnclipped(const SetupContext& context, const ScreenCorners& screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch);
+
+/// Appends a compact record to a batch: a small record where it fits
+/// (FitsSmallRecord), else a stub and the wide record.
+void AddCompact(const CompactTriangle& c, int bits, SetupBatch& batch);
 
 /// With context.compact: turns the records batch.triangles[first ..] into
 /// compact ones, in order. A record with finite fast terms leaves the full

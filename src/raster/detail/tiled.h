@@ -23,10 +23,13 @@ inline constexpr int kBlockPx = 8;
 /// TileBinReader(*bins, t), in order). The same views serve every tile of
 /// the pass, so a tile builds no triangle list of its own.
 /// With compact records (SetupContext::compact) the indices refer to
-/// `compact` and `triangles` holds the full records they point to.
+/// `small` (small records and stubs of the wide records in `compact`), or,
+/// without `small`, to `compact`; `triangles` holds the full records that
+/// compact ones point to.
 struct ChunkView {
   const RasterTriangle* triangles = nullptr;
   const CompactTriangle* compact = nullptr;
+  const SmallRecord* small = nullptr;
   const ChunkBins* bins = nullptr;
   std::uint32_t mesh_id = 0;
 };
@@ -46,6 +49,7 @@ struct TileInput {
   bool early_depth = false;
   int tile = 0;
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+  int viewport_height = 0;  ///< the frame's (small records' boxes are clamped to it)
   const ChunkView* chunks = nullptr;
   std::size_t num_chunks = 0;
 };
