@@ -167,7 +167,7 @@ Verification Verify(const scene::Scene& scene, const RenderOptions& options) {
 
 nlohmann::json OptionsJson(const RenderOptions& options) {
   return {{"engine", ToString(options.engine)},
-          {"isa", options.isa},
+          {"isa", ToString(options.isa)},
           {"depth", ToString(options.depth)},
           {"precision", ToString(options.precision)},
           {"subpixel_bits", options.subpixel_bits},

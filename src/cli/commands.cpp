@@ -41,11 +41,11 @@ RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
     if (!engine) Fail("--engine", "'" + a.engine + "' is not reference or tiled");
     o.engine = *engine;
   }
-  if (a.isa != "auto" && a.isa != "scalar" && a.isa != "sse4" && a.isa != "avx2" &&
-      a.isa != "avx512") {
+  const std::optional<Isa> isa = ParseIsa(a.isa);
+  if (!isa) {
     Fail("--isa", "'" + a.isa + "' is not auto, scalar, sse4, avx2 or avx512");
   }
-  o.isa = a.isa;
+  o.isa = *isa;
   const auto depth = ParseDepthFormat(a.depth);
   if (!depth) Fail("--depth", "unknown depth format '" + a.depth +
                                   "' (expected f32-reversed, f32, u24 or u16)");

@@ -2,13 +2,15 @@
 // stats and atomic file writes.
 #include "core/core.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <thread>
-#include <unistd.h>
+#include <utility>
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -80,6 +82,30 @@ double DepthResolution(DepthFormat format, double d) {
 }
 
 // --- engines ---------------------------------------------------------------
+
+namespace {
+
+constexpr std::pair<Isa, std::string_view> kIsaNames[] = {{Isa::kAuto, "auto"},
+                                                          {Isa::kScalar, "scalar"},
+                                                          {Isa::kSse4, "sse4"},
+                                                          {Isa::kAvx2, "avx2"},
+                                                          {Isa::kAvx512, "avx512"}};
+
+}  // namespace
+
+std::string_view ToString(Isa isa) {
+  for (const auto& [value, name] : kIsaNames) {
+    if (value == isa) return name;
+  }
+  return "auto";
+}
+
+std::optional<Isa> ParseIsa(std::string_view text) {
+  for (const auto& [value, name] : kIsaNames) {
+    if (name == text) return value;
+  }
+  return std::nullopt;
+}
 
 std::string_view ToString(Precision precision) {
   return precision == Precision::kFast ? "fast" : "exact";

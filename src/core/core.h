@@ -249,6 +249,15 @@ std::optional<Engine> ParseEngine(std::string_view text);
 /// plane at the snapped vertices to fp32 once per triangle and interpolates
 /// in fp32 from the exact integer edge values. Coverage and order are the
 /// same in both.
+/// The SIMD instruction set a renderer's kernels run: kAuto is the widest
+/// this CPU and build have; kScalar is the portable lane emulation.
+enum class Isa { kAuto, kScalar, kSse4, kAvx2, kAvx512 };
+/// "auto", "scalar", "sse4", "avx2", "avx512": the names options take and
+/// stats report.
+std::string_view ToString(Isa isa);
+/// Parses those names.
+std::optional<Isa> ParseIsa(std::string_view text);
+
 enum class Precision { kFast, kExact };
 std::string_view ToString(Precision precision);
 /// Parses fast, exact.
@@ -272,7 +281,7 @@ inline constexpr int kDefaultABufferBudget = 32;
 /// Every knob of a frame. Each is reported in stats.
 struct RenderOptions {
   Engine engine = Engine::kTiled;
-  std::string isa = "auto";                ///< SIMD target: auto, scalar, sse4, avx2, avx512
+  Isa isa = Isa::kAuto;  ///< SIMD target
   DepthFormat depth = DepthFormat::kF32Reversed;
   Precision precision = Precision::kFast;  ///< z-buffer depth contract
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16

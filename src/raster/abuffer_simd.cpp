@@ -291,7 +291,8 @@ MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
     Fail(where, std::string("the coverage-mask kernel has no code for SIMD target ") +
                     hwy::TargetName(target));
   }
-  return MaskKernel{HWY_DISPATCH_TABLE(CoverageMaskRowSimd)[index], hwy::TargetName(target)};
+  return MaskKernel{HWY_DISPATCH_TABLE(CoverageMaskRowSimd)[index],
+                    std::string(ToString(IsaOfTarget(target)))};
 }
 
 DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {

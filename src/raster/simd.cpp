@@ -646,33 +646,36 @@ std::vector<std::int64_t> AvailableTargets() {
   const std::int64_t usable = hwy::SupportedTargets() & HWY_TARGETS;
   for (std::int64_t bits = usable; bits != 0; bits &= bits - 1) {
     const std::int64_t target = bits & -bits;
-    if (HWY_DISPATCH_TABLE(RasterizeTileSimd)[TableIndex(target)] != nullptr) {
+    // Only the targets an Isa names (SSSE3, compiled by foreach_target, is
+    // not one: a CPU without SSE4 gets the scalar lanes).
+    const bool named =
+        target == HWY_EMU128 || target == HWY_SCALAR || TargetOfIsa(IsaOfTarget(target)) == target;
+    if (named && HWY_DISPATCH_TABLE(RasterizeTileSimd)[TableIndex(target)] != nullptr) {
       out.push_back(target);
     }
   }
   return out;  // best first: lower bits are the wider targets
 }
 
-TileKernel ChooseTileKernel(const std::string& isa, const std::string& where) {
+TileKernel ChooseTileKernel(Isa isa, const std::string& where) {
   const std::vector<std::int64_t> available = AvailableTargets();
   std::int64_t target = 0;
-  if (isa == "auto") {
+  if (isa == Isa::kAuto) {
     target = available.empty() ? HWY_EMU128 : available.front();
   } else {
-    std::int64_t wanted = TargetOfName(isa);
+    std::int64_t wanted = TargetOfIsa(isa);
     // The portable fallback is EMU128 or SCALAR, whichever this build has.
     if (wanted == HWY_EMU128 &&
         std::find(available.begin(), available.end(), HWY_SCALAR) != available.end()) {
       wanted = HWY_SCALAR;
     }
-    if (wanted == 0) Fail(where, "isa '" + isa + "' is not auto, scalar, sse4, avx2 or avx512");
     if (std::find(available.begin(), available.end(), wanted) == available.end()) {
       std::string names;
       for (std::int64_t t : available) {
-        names += std::string(names.empty() ? "" : ", ") + hwy::TargetName(t);
+        names += std::string(names.empty() ? "" : ", ") + std::string(ToString(IsaOfTarget(t)));
       }
-      Fail(where, "isa '" + isa + "' is not supported by this CPU and build (available: " +
-                      names + ")");
+      Fail(where, "isa '" + std::string(ToString(isa)) +
+                      "' is not supported by this CPU and build (available: " + names + ")");
     }
     target = wanted;
   }
@@ -682,8 +685,9 @@ TileKernel ChooseTileKernel(const std::string& isa, const std::string& where) {
     Fail(where, std::string("the SIMD dispatch table does not hold target ") +
                     hwy::TargetName(target));
   }
-  return TileKernel{HWY_DISPATCH_TABLE(RasterizeTileSimd)[index], hwy::TargetName(target), target,
-                    nullptr};
+  const Isa chosen = IsaOfTarget(target);
+  return TileKernel{HWY_DISPATCH_TABLE(RasterizeTileSimd)[index], chosen,
+                    std::string(ToString(chosen)), target, nullptr};
 }
 
 }  // namespace tessera::raster::detail

@@ -211,7 +211,7 @@ RenderOptions FrameOptions(const std::string& isa, int samples, DepthFormat dept
   RenderOptions o;
   o.method = Method::kABuffer;
   o.samples = samples;
-  o.isa = isa;
+  o.isa = *ParseIsa(isa);
   o.depth = depth;
   o.abuffer_budget = budget;
   o.tile_px = tile_px;

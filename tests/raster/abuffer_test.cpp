@@ -342,13 +342,13 @@ TEST(ABuffer, IdenticalForEveryThreadCountTileSizeAndIsa) {
   RenderOptions o = ABufferOptions(16);
   o.threads = 1;
   o.tile_px = 64;
-  o.isa = "scalar";
+  o.isa = Isa::kScalar;
   const FragmentBuffer base = Render(s, o);
   for (int threads : {1, 2, 3}) {
     for (int tile : {8, 16, 64, 128}) {
       o.threads = threads;
       o.tile_px = tile;
-      o.isa = "auto";
+      o.isa = Isa::kAuto;
       ExpectSameFragments(base, Render(s, o));
     }
   }

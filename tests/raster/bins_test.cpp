@@ -238,7 +238,7 @@ TEST(RasterBins, EverySimdTargetMatchesTheReferenceOnLargeTriangles) {
     for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kU24}) {
       for (std::uint32_t cull : {kCullNone, kCullOcclusion}) {
         RenderOptions options;
-        options.isa = isa;
+        options.isa = *ParseIsa(isa);
         options.depth = depth;
         options.cull = cull;
         options.tile_px = 16;

@@ -82,11 +82,11 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
         SCOPED_TRACE(isa + " samples " + std::to_string(samples) + " " +
                      std::string(ToString(depth)));
         RenderOptions options;
-        options.isa = isa;
+        options.isa = *ParseIsa(isa);
         options.depth = depth;
         options.precision = Precision::kFast;
         const SamplePattern pattern = *SamplePattern::Standard(samples);
-        const detail::TileKernel kernel = detail::ChooseTileKernel(isa, where);
+        const detail::TileKernel kernel = detail::ChooseTileKernel(*ParseIsa(isa), where);
         detail::SetupContext setup = detail::MakeSetupContext(s, options, pattern);
         setup.target = kernel.target;
         const glm::dmat4 mvp = detail::ViewProjection(s, options);

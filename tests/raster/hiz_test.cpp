@@ -146,7 +146,7 @@ TEST(RasterHiZ, EverySimdTargetRejectsBehindOccluders) {
       for (const SamplePattern& pattern : {SamplePattern::Center(), testing::FourSamples()}) {
         const scene::Scene s = OccludedScene(seed++, 12, 3000, false, 0.4);
         RenderOptions options;
-        options.isa = isa;
+        options.isa = *ParseIsa(isa);
         options.depth = depth;
         options.threads = 2;
         options.tile_px = 32;

@@ -126,7 +126,7 @@ inline std::vector<std::string> RunnableIsas() {
   std::vector<std::string> out;
   for (const char* isa : {"scalar", "sse4", "avx2", "avx512"}) {
     RenderOptions options;
-    options.isa = isa;
+    options.isa = *ParseIsa(isa);
     VisibilityBuffer probe;
     Stats stats;
     try {

@@ -47,7 +47,7 @@ TEST(RasterTileKernel, SmallTrianglePathMatchesTheReferenceOnEveryIsa) {
       for (int bits : {4, 16}) {
         for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kU24}) {
           RenderOptions options;
-          options.isa = isa;
+          options.isa = *ParseIsa(isa);
           options.subpixel_bits = bits;
           options.depth = depth;
           options.threads = 2;
@@ -95,7 +95,7 @@ TEST(RasterTileKernel, CornerSliversWithLargeEdgesMatchTheReference) {
   for (const std::string& isa : testing::RunnableIsas()) {
     for (int bits : {8, 16}) {
       RenderOptions options;
-      options.isa = isa;
+      options.isa = *ParseIsa(isa);
       options.subpixel_bits = bits;
       options.cull = kCullNone;
       options.threads = 2;
@@ -133,7 +133,7 @@ TEST(RasterTileKernel, ThinTrianglesSkipRowsExactly) {
   for (const std::string& isa : testing::RunnableIsas()) {
     for (const SamplePattern& pattern : {SamplePattern::Center(), *SamplePattern::Standard(8)}) {
       RenderOptions options;
-      options.isa = isa;
+      options.isa = *ParseIsa(isa);
       options.cull = kCullNone;
       options.threads = 2;
       SCOPED_TRACE(isa + " samples " + std::to_string(pattern.count()));
@@ -183,7 +183,7 @@ TEST(RasterTileKernel, Int32RowsMatchTheReferenceOnBothSidesOfTheirBound) {
       for (int samples : {1, 4}) {
         for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32}) {
           RenderOptions options;
-          options.isa = isa;
+          options.isa = *ParseIsa(isa);
           options.subpixel_bits = bits;
           options.depth = depth;
           options.cull = kCullNone;

@@ -138,7 +138,7 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
   for (const char* isa : {"scalar", "sse4", "avx2", "avx512", "auto"}) {
     for (DepthFormat depth : {DepthFormat::kF32Reversed, DepthFormat::kF32, DepthFormat::kU16}) {
       RenderOptions options;
-      options.isa = isa;
+      options.isa = *ParseIsa(isa);
       options.depth = depth;
       options.threads = 2;
       VisibilityBuffer probe;
@@ -158,6 +158,9 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
           options.precision = precision;
           const Stats stats = ExpectTiledMatches(s, options, pattern);
           EXPECT_EQ(stats.info.at("isa"), probe_stats.info.at("isa"));
+          // The name that ran is the one asked for (auto: one of the four).
+          if (std::string(isa) != "auto") EXPECT_EQ(stats.info.at("isa"), isa);
+          EXPECT_TRUE(ParseIsa(stats.info.at("isa")).has_value());
           EXPECT_EQ(stats.info.at("precision"), ToString(precision));
         }
       }
@@ -165,13 +168,13 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
     }
   }
   EXPECT_GE(ran, 3 * 2);  // at least scalar (EMU128 or SCALAR) and auto
-  RenderOptions bad;
-  bad.isa = "mmx";
-  VisibilityBuffer vis;
-  Stats stats;
-  EXPECT_NE(ErrorOf([&] { RasterizeTiled(s, bad, SamplePattern::Center(), vis, stats); })
-                .find("isa 'mmx'"),
-            std::string::npos);
+  // Names in and out are the same set.
+  for (const char* name : {"auto", "scalar", "sse4", "avx2", "avx512"}) {
+    ASSERT_TRUE(ParseIsa(name).has_value()) << name;
+    EXPECT_EQ(ToString(*ParseIsa(name)), name);
+  }
+  EXPECT_FALSE(ParseIsa("mmx").has_value());
+  EXPECT_FALSE(ParseIsa("AVX3").has_value());
 }
 
 TEST(RasterTiled, ManyPassesKeepSubmissionOrder) {

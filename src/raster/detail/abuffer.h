@@ -47,7 +47,7 @@ using MaskRowFn = void (*)(const MaskRow& row, std::uint64_t* masks);
 
 struct MaskKernel {
   MaskRowFn run = nullptr;
-  std::string name;  ///< Highway target name
+  std::string name;  ///< ToString of its Isa
 };
 
 /// The mask kernel of a Highway target bit (TileKernel::target of

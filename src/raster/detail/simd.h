@@ -13,9 +13,13 @@
 
 namespace tessera::raster::detail {
 
+/// One renderer's ISA choice: the tile kernel of that target, its Highway
+/// target bit (which setup, the vertex stage and the A-buffer kernels index
+/// their dispatch tables with, TableIndex) and its name.
 struct TileKernel {
   void (*run)(const TileInput& input, TileCounts& counts) = nullptr;
-  std::string name;         ///< hwy::TargetName of the target, e.g. "AVX2"
+  Isa isa = Isa::kScalar;   ///< never kAuto: the one chosen
+  std::string name;         ///< ToString(isa), as stats report it
   std::int64_t target = 0;  ///< Highway target bit
   /// The frame's lane tables (MakeTileTables), built before the first tile
   /// runs; shared read-only by every tile task.
@@ -32,22 +36,38 @@ inline std::size_t TableIndex(std::int64_t target) {
   return static_cast<std::size_t>(hwy::Num0BitsBelowLS1Bit_Nonzero64(shifted));
 }
 
-/// The Highway target bit of an isa name ("scalar" is EMU128), 0 for a name
-/// that is none of scalar, sse4, avx2, avx512.
-inline std::int64_t TargetOfName(const std::string& isa) {
-  if (isa == "scalar") return HWY_EMU128;
-  if (isa == "sse4") return HWY_SSE4;
-  if (isa == "avx2") return HWY_AVX2;
-  if (isa == "avx512") return HWY_AVX3;
+/// The Highway target bit of an ISA (kScalar is EMU128; kAuto has none: 0).
+inline std::int64_t TargetOfIsa(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar:
+      return HWY_EMU128;
+    case Isa::kSse4:
+      return HWY_SSE4;
+    case Isa::kAvx2:
+      return HWY_AVX2;
+    case Isa::kAvx512:
+      return HWY_AVX3;
+    case Isa::kAuto:
+      break;
+  }
   return 0;
 }
 
-/// Highway targets this CPU and build can run, widest first.
+/// The ISA of a Highway target bit (EMU128 and SCALAR are kScalar).
+inline Isa IsaOfTarget(std::int64_t target) {
+  if (target == HWY_AVX3) return Isa::kAvx512;
+  if (target == HWY_AVX2) return Isa::kAvx2;
+  if (target == HWY_SSE4) return Isa::kSse4;
+  return Isa::kScalar;
+}
+
+/// Highway targets this CPU and build can run that an Isa names, widest
+/// first.
 std::vector<std::int64_t> AvailableTargets();
 
-/// The kernel for isa "auto" (widest available), "scalar" (EMU128), "sse4",
-/// "avx2" or "avx512" (AVX3); throws Error naming `where` for an unknown name
-/// or a target this CPU or build cannot run.
-TileKernel ChooseTileKernel(const std::string& isa, const std::string& where);
+/// The kernel for kAuto (widest available), kScalar (EMU128 or SCALAR),
+/// kSse4, kAvx2 or kAvx512 (AVX3); throws Error naming `where` for a target
+/// this CPU or build cannot run.
+TileKernel ChooseTileKernel(Isa isa, const std::string& where);
 
 }  // namespace tessera::raster::detail
