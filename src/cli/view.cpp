@@ -206,9 +206,10 @@ std::string StatusLine(const ViewState& st, const Stats& stats, double frame_ms)
   return line;
 }
 
-/// The session's renderer and frame, kept from one frame of the window to
-/// the next so that the renderer's frame memory and the frame's visibility
-/// buffer are reused (a new renderer would allocate and fault in both again).
+/// The session's renderer, frame and shaded image, kept from one frame of
+/// the window to the next so that the renderer's frame memory, the frame's
+/// visibility buffer and the image are reused (new ones would allocate and
+/// fault in all three again).
 /// The camera, the shading and the window's size are not render options:
 /// only a key that changes RenderOptions builds a new renderer.
 class FrameSource {
@@ -223,10 +224,13 @@ class FrameSource {
   }
   /// Whether the last Render built its renderer.
   bool rebuilt() const { return rebuilt_; }
+  /// The image the last frame was shaded into (by the caller).
+  Image& image() { return image_; }
 
  private:
   std::optional<api::Renderer> renderer_;
   api::Frame frame_;
+  Image image_;
   bool rebuilt_ = false;
 };
 
@@ -237,7 +241,8 @@ std::string DrawFrame(scene::Scene& s, const ViewState& st, FrameSource& source,
   s.camera = view::CameraAt(st.orbit, base);
   const auto start = std::chrono::steady_clock::now();
   const api::Frame& frame = source.Render(s, st.options);
-  const Image image = shade::Shade(frame.visibility, s, {st.shading, {}, st.options.threads});
+  Image& image = source.image();
+  shade::Shade(frame.visibility, s, {st.shading, {}, st.options.threads}, image);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
           .count();

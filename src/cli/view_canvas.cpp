@@ -92,10 +92,18 @@ void ToCanvas(const Image& image, Canvas& canvas) {
   canvas.height = image.height;
   canvas.pixels.resize(image.pixels.size());
   // Each pixel on its own, so rows in parallel give the same bytes; a third
-  // of a 720p frame's time on one core otherwise.
+  // of a 720p frame's time on one core otherwise. A pixel equal to the one
+  // before (the background, a flat-shaded face) takes its value.
   const auto convert = [&](const tbb::blocked_range<std::size_t>& r) {
+    glm::vec4 last = image.pixels[r.begin()];
+    std::uint32_t last_argb = DisplayPixel(last, encoder);
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      canvas.pixels[i] = DisplayPixel(image.pixels[i], encoder);
+      const glm::vec4& p = image.pixels[i];
+      if (p != last) {
+        last = p;
+        last_argb = DisplayPixel(p, encoder);
+      }
+      canvas.pixels[i] = last_argb;
     }
   };
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, image.pixels.size(), 16384), convert);

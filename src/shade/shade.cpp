@@ -5,14 +5,15 @@
 // transparent black, into premultiplied linear RGBA.
 #include "shade/shade.h"
 
-#include <functional>
-#include <string>
-#include <vector>
-
 #include <tbb/blocked_range2d.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#include <bit>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "shade/detail/shader.h"
 
@@ -82,10 +83,19 @@ class BufferSample {
   std::size_t index_;
 };
 
-/// Shades and resolves the pixels of one tile.
-void ShadeTile(const VisibilityBuffer& buffer, detail::SurfaceShader& shader,
+/// Shades and resolves the pixels of one tile. Where the colour follows
+/// from the ids, a sample with the previous covered sample's ids takes its
+/// colour (the same value Color would compute: a face's pixels mostly
+/// repeat one triangle's).
+void ShadeTile(const VisibilityBuffer& buffer, detail::SurfaceShader& shader, bool by_ids,
                const tbb::blocked_range2d<int>& tile, Image& image) {
   const std::size_t count = buffer.pattern.offsets.size();
+  // For a power-of-two count the reciprocal is exact, and x · 2^-k rounds
+  // to the same double as x / 2^k: a multiply instead of four divisions.
+  const bool power_of_two = std::has_single_bit(count);
+  const double inverse = 1.0 / static_cast<double>(count);
+  std::uint32_t last_mesh = kNoHit, last_prim = kNoHit;
+  glm::dvec3 last_colour(0.0);
   for (int y = tile.rows().begin(); y < tile.rows().end(); ++y) {
     for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
       const std::size_t pixel = static_cast<std::size_t>(y) * buffer.width + x;
@@ -95,23 +105,36 @@ void ShadeTile(const VisibilityBuffer& buffer, detail::SurfaceShader& shader,
       glm::dvec4 sum(0.0);
       for (std::size_t s = 0; s < count; ++s) {
         const std::size_t index = pixel * count + s;
-        if (buffer.mesh_id[index] == kNoHit) continue;
-        sum += glm::dvec4(shader.Color(BufferSample(buffer, index)), 1.0);
+        const std::uint32_t mesh = buffer.mesh_id[index];
+        if (mesh == kNoHit) continue;
+        const std::uint32_t prim = buffer.prim_id[index];
+        if (!by_ids || mesh != last_mesh || prim != last_prim) {
+          last_colour = shader.Color(BufferSample(buffer, index));
+          last_mesh = mesh;
+          last_prim = prim;
+        }
+        sum += glm::dvec4(last_colour, 1.0);
       }
-      image.pixels[pixel] = glm::vec4(sum / static_cast<double>(count));
+      image.pixels[pixel] =
+          glm::vec4(power_of_two ? sum * inverse : sum / static_cast<double>(count));
     }
   }
 }
 
-Image ShadeFrame(const VisibilityBuffer& buffer, const detail::ShadingFrame& frame, int threads) {
-  Image image{buffer.width, buffer.height, {}};
+void ShadeFrame(const VisibilityBuffer& buffer, const detail::ShadingFrame& frame, int threads,
+                Image& image) {
+  image.width = buffer.width;
+  image.height = buffer.height;
+  // Every pixel is written below: a reused image keeps its memory.
   image.pixels.resize(static_cast<std::size_t>(buffer.width) * buffer.height);
-  if (image.pixels.empty()) return image;
+  if (image.pixels.empty()) return;
+  // Without barycentrics a sample's colour follows from its ids alone.
+  const bool by_ids = !detail::NeedsBarycentrics(frame.shading);
   const tbb::blocked_range2d<int> all(0, buffer.height, kTilePx, 0, buffer.width, kTilePx);
   if (threads == 1) {
     detail::SurfaceShader shader(frame);
-    ShadeTile(buffer, shader, all, image);
-    return image;
+    ShadeTile(buffer, shader, by_ids, all, image);
+    return;
   }
   // By reference: enumerable_thread_specific keeps copies of its arguments
   // (the frame holds the computed vertex normals of every mesh).
@@ -121,11 +144,10 @@ Image ShadeFrame(const VisibilityBuffer& buffer, const detail::ShadingFrame& fra
     tbb::parallel_for(
         all,
         [&](const tbb::blocked_range2d<int>& tile) {
-          ShadeTile(buffer, shaders.local(), tile, image);
+          ShadeTile(buffer, shaders.local(), by_ids, tile, image);
         },
         tbb::simple_partitioner());
   });
-  return image;
 }
 
 }  // namespace
@@ -149,21 +171,28 @@ std::string_view ToString(Shading shading) {
   return "?";
 }
 
-Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene,
-            const ShadeOptions& options) {
+void Shade(const VisibilityBuffer& buffer, const scene::Scene& scene, const ShadeOptions& options,
+           Image& out) {
   if (options.threads < 0) Fail(kWhere, "threads must be 0 (all) or positive");
   ValidateBuffer(buffer);
   detail::ShadingFrame frame = detail::MakeShadingFrame(scene, options);
   frame.rays = scene::ViewRays(scene.camera, buffer.width, buffer.height);
   const int threads = ResolveThreads(options.threads);
   try {
-    return ShadeFrame(buffer, frame, threads);
+    ShadeFrame(buffer, frame, threads, out);
   } catch (const Error&) {
     // Tiles fail in any order; shading again on one thread reports the
     // first bad sample in buffer order, so the message is deterministic.
     if (threads == 1) throw;
-    return ShadeFrame(buffer, frame, 1);
+    ShadeFrame(buffer, frame, 1, out);
   }
+}
+
+Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene,
+            const ShadeOptions& options) {
+  Image image;
+  Shade(buffer, scene, options, image);
+  return image;
 }
 
 Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene, Shading shading) {

@@ -61,6 +61,10 @@ VertexNormals ComputeVertexNormals(const scene::Mesh& mesh, NormalWeighting weig
 Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene,
             const ShadeOptions& options);
 Image Shade(const VisibilityBuffer& buffer, const scene::Scene& scene, Shading shading);
+/// The same into `out`, whose memory is reused (a viewer's frame after
+/// frame).
+void Shade(const VisibilityBuffer& buffer, const scene::Scene& scene, const ShadeOptions& options,
+           Image& out);
 
 /// The A-buffer resolve (Carpenter 1984): every fragment shaded once with
 /// the model of `options` at its barycentrics (exactly as Shade shades a
