@@ -3,16 +3,17 @@
 // model matrices, normals from the inverse transpose and a light from
 // glm::lookAt), the box filter gives k/4 alpha, false colours differ per
 // mesh, and bad ids are Errors.
+#include "shade/shade.h"
+
+#include <gtest/gtest.h>
+
 #include <bit>
 #include <cmath>
+#include <cstring>
+#include <glm/gtc/matrix_transform.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <glm/gtc/matrix_transform.hpp>
-#include <gtest/gtest.h>
-
-#include "shade/shade.h"
 
 namespace tessera::shade {
 namespace {
@@ -136,6 +137,74 @@ glm::vec4 FlatColour(const std::vector<glm::dvec3>& triangle, glm::vec3 color) {
 void ExpectIntensity(const glm::vec4& got, glm::vec3 color, double intensity) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(got[k], color[k] * intensity, 1e-6) << k;
   EXPECT_EQ(got.a, 1.0f);
+}
+
+TEST(Shade, ThreeSamplesAverageByDivision) {
+  // A pattern whose count is not a power of two: a fully covered pixel
+  // keeps the ambient colour bit for bit, one of three gives alpha 1/3.
+  const SamplePattern three{{{0.2, 0.2}, {0.8, 0.4}, {0.4, 0.8}}};
+  const glm::vec3 colour(0.3f, 0.55f, 0.9f);
+  const scene::Scene s = MakeScene(kXyTriangle, {colour});
+  VisibilityBuffer b = Empty(2, 1, three);
+  CoverPixel(b, 0, 0, 0, 0);
+  Cover(b, 1, 0, 1, 0, 0);
+  const Image image = Shade(b, s, Shading::kAmbient);
+  EXPECT_EQ(image.pixels[0], glm::vec4(colour, 1.0f));
+  EXPECT_EQ(image.pixels[1].a, static_cast<float>(1.0 / 3.0));
+  EXPECT_EQ(image.pixels[1].r, static_cast<float>(static_cast<double>(colour.r) / 3.0));
+}
+
+TEST(Shade, IntoAReusedImageEqualsAFreshOne) {
+  // Random ids over two meshes of 40 triangles (a quarter of the samples
+  // empty), every model the viewer reuses colours for and the two it does
+  // not: shading into an image that held another frame (another size,
+  // other values) gives the bytes of a fresh one.
+  std::mt19937 rng(77);
+  std::vector<glm::dvec3> corners;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 120; ++i) corners.push_back({u(rng), u(rng), u(rng)});
+  const scene::Scene s = MakeScene(corners, {{0.9f, 0.2f, 0.1f}, {0.1f, 0.7f, 0.4f}});
+  for (const SamplePattern& pattern : {SamplePattern::Center(), kFour}) {
+    VisibilityBuffer b = Empty(37, 23, pattern);
+    for (std::size_t i = 0; i < b.mesh_id.size(); ++i) {
+      if (rng() % 4 == 0) continue;
+      // Runs of equal ids, as faces give, and changes inside pixels.
+      const std::uint32_t prim = static_cast<std::uint32_t>((i / 5) % 40);
+      b.mesh_id[i] = static_cast<std::uint32_t>((i / 7) % 2);
+      b.prim_id[i] = rng() % 6 == 0 ? static_cast<std::uint32_t>(rng() % 40) : prim;
+      b.depth[i] = 0.5f;
+    }
+    for (Shading shading : {Shading::kNone, Shading::kAmbient, Shading::kFlat}) {
+      SCOPED_TRACE(std::string(ToString(shading)) + " samples " + std::to_string(pattern.count()));
+      const Image fresh = Shade(b, s, {shading, {}, 2});
+      Image reused;
+      reused.width = 50;
+      reused.height = 50;
+      reused.pixels.assign(2500, glm::vec4(7.0f));
+      Shade(b, s, {shading, {}, 2}, reused);
+      EXPECT_EQ(reused.width, fresh.width);
+      EXPECT_EQ(reused.height, fresh.height);
+      ASSERT_EQ(reused.pixels.size(), fresh.pixels.size());
+      EXPECT_EQ(std::memcmp(reused.pixels.data(), fresh.pixels.data(),
+                            fresh.pixels.size() * sizeof(glm::vec4)),
+                0);
+      // And (one sample per pixel, where the float colour is the whole
+      // pixel) a pixel's colour is its sample's shaded alone.
+      if (pattern.count() != 1) continue;
+      for (int x = 0; x < 37; ++x) {
+        glm::dvec4 sum(0.0);
+        for (int k = 0; k < pattern.count(); ++k) {
+          const std::size_t index = b.Index(x, 11, k);
+          if (b.mesh_id[index] == kNoHit) continue;
+          VisibilityBuffer one = Empty(1, 1, SamplePattern::Center());
+          Cover(one, 0, 0, 0, b.mesh_id[index], b.prim_id[index]);
+          sum += glm::dvec4(Shade(one, s, {shading, {}, 1}).pixels[0]);
+        }
+        const glm::vec4 expected(sum / static_cast<double>(pattern.count()));
+        EXPECT_EQ(fresh.pixels[static_cast<std::size_t>(11) * 37 + x], expected) << x;
+      }
+    }
+  }
 }
 
 TEST(Shade, FlatFollowsLambertWithTheShoulderLight) {
