@@ -114,26 +114,28 @@ static_assert(sizeof(CompactTriangle) == 64, "a compact record is one cache line
 /// The record a compact one stands for, as far as the z-buffer's tile stage
 /// reads it (edges, box, fast terms, prim): equal to the RasterTriangle setup
 /// made in those fields. The plane, barycentrics and facing are not set.
-inline void ExpandCompact(const CompactTriangle& c, RasterTriangle& t) {
-  t.edges = MakeTriangleEdges(
-      {FixedPoint{c.x[0], c.y[0]}, FixedPoint{c.x[1], c.y[1]}, FixedPoint{c.x[2], c.y[2]}});
-  t.px_min = c.px_min;
-  t.px_max = c.px_max;
-  t.py_min = c.py_min;
-  t.py_max = c.py_max;
-  t.fast.z0 = c.z0;
-  t.fast.dz1 = c.dz1;
-  t.fast.dz2 = c.dz2;
-  t.fast.twice_area = c.twice_area;
-  t.fast.bound = c.bound;
-  t.fast.finite = true;
-  t.prim = c.prim;
-}
-
 /// A pixel box, inclusive (px_min > px_max: empty), as records keep it.
 struct PixelBox {
   int px_min = 0, px_max = -1, py_min = 0, py_max = -1;
 };
+
+/// The fields of a record the tile stage reads besides its edges.
+inline void SetTileFields(const PixelBox& box, const FastDepth& fast, std::uint32_t prim,
+                          RasterTriangle& t) {
+  t.px_min = box.px_min;
+  t.px_max = box.px_max;
+  t.py_min = box.py_min;
+  t.py_max = box.py_max;
+  t.fast = fast;
+  t.prim = prim;
+}
+
+inline void ExpandCompact(const CompactTriangle& c, RasterTriangle& t) {
+  t.edges = MakeTriangleEdges(
+      {FixedPoint{c.x[0], c.y[0]}, FixedPoint{c.x[1], c.y[1]}, FixedPoint{c.x[2], c.y[2]}});
+  SetTileFields(PixelBox{c.px_min, c.px_max, c.py_min, c.py_max},
+                FastDepth{c.z0, c.dz1, c.dz2, c.twice_area, c.bound, true}, c.prim, t);
+}
 
 /// The 32-byte record of the z-buffer under the fast contract, for a
 /// triangle whose extent (the larger side of its snapped vertices' box)
@@ -218,24 +220,15 @@ inline void ExpandSmall(const SmallRecord& s, int bits, int width, int height, R
   t.edges = MakeTriangleEdges({FixedPoint{origin_x + s.x[0], origin_y + s.y[0]},
                                FixedPoint{origin_x + s.x[1], origin_y + s.y[1]},
                                FixedPoint{origin_x + s.x[2], origin_y + s.y[2]}});
-  const PixelBox box = SmallRecordBox(s, bits, width, height);
-  t.px_min = box.px_min;
-  t.px_max = box.px_max;
-  t.py_min = box.py_min;
-  t.py_max = box.py_max;
-  t.fast.z0 = s.z0;
-  t.fast.dz1 = s.dz1;
-  t.fast.dz2 = s.dz2;
   // The doubled area (edge 0 at vertex 0), from the offsets in int32: each
   // difference is below 2^15, so each product is below 2^30 and the result,
   // the exact integer SetFastDepth converts, fits; an int32 converts to the
   // same float directly as through double (which holds it exactly).
   const std::int32_t ax = s.x[1] - s.x[0], ay = s.y[1] - s.y[0];
   const std::int32_t bx = s.x[2] - s.x[0], by = s.y[2] - s.y[0];
-  t.fast.twice_area = static_cast<float>(ax * by - ay * bx);
-  t.fast.bound = 0.0;
-  t.fast.finite = true;
-  t.prim = s.prim;
+  SetTileFields(SmallRecordBox(s, bits, width, height),
+                FastDepth{s.z0, s.dz1, s.dz2, static_cast<float>(ax * by - ay * bx), 0.0, true},
+                s.prim, t);
 }
 
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)
