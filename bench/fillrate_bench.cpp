@@ -1,7 +1,9 @@
 // The fill-rate protocol of Masked Software Occlusion Culling (Hasselgren,
 // Andersson, Akenine-Möller, HPG 2016), for comparability with its figures:
 // a 1024×1024 target, random right triangles of leg 10…500 px parallel to the
-// screen, drawn front-to-back and back-to-front, depth only. Counters give the
+// screen, drawn front-to-back and back-to-front, depth only; and micro
+// triangles of leg 1, 2 and 4 px in index order (the engine's small-triangle
+// rate, triangles per second per core). Counters give the
 // per-frame triangles and nominal pixels; tools/bench_table.py turns them into
 // MTris/s, GPixels/s and cycles per pixel (nominal clock, counter cpu_mhz).
 #include <benchmark/benchmark.h>
@@ -23,6 +25,12 @@ using namespace tessera;  // NOLINT: benchmark glue
 
 constexpr int kSize = 1024;
 const int kLegs[] = {10, 25, 50, 75, 100, 250, 500};
+// Micro triangles (the engine's small-triangle target: legs of 1, 2 and 4
+// px submitted in index order, their depths as generated, not sorted).
+const int kMicroLegs[] = {1, 2, 4};
+
+// How a frame's triangles are ordered by depth.
+enum class Order { kFrontToBack, kBackToFront, kIndex };
 
 // Total triangle area of a frame, the same for every leg so that small and
 // large triangles are compared at equal fill work (the paper also lowers the
@@ -40,9 +48,11 @@ double TotalArea() {
 }
 
 // Triangles of one frame: the area budget over leg²/2, at least 64 (so that
-// both threads of a 2-core machine get work at the 500 px leg).
+// both threads of a 2-core machine get work at the 500 px leg) and at most
+// the 10 px leg's count (the micro legs would otherwise need 26M triangles
+// at 1 px by default).
 std::int64_t TriangleCount(int leg) {
-  const double count = TotalArea() / (0.5 * leg * leg);
+  const double count = TotalArea() / (0.5 * std::max(leg, 10) * std::max(leg, 10));
   return std::max<std::int64_t>(64, std::llround(count));
 }
 
@@ -54,7 +64,7 @@ double Unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x
 // so that a point at distance d and pixel (px, py) is at
 // (d·(2px/W - 1), d·(1 - 2py/H), -d): every triangle lies in a plane of
 // constant depth and projects to exactly the chosen pixel positions.
-scene::Scene FillScene(int leg, bool front_to_back) {
+scene::Scene FillScene(int leg, Order order) {
   scene::Scene s;
   s.width = kSize;
   s.height = kSize;
@@ -67,11 +77,8 @@ scene::Scene FillScene(int leg, bool front_to_back) {
   std::mt19937_64 rng(20160625u + static_cast<std::uint64_t>(leg));
   std::vector<double> depth(static_cast<std::size_t>(count));
   for (double& d : depth) d = 1.0 + 49.0 * Unit(rng);
-  if (front_to_back) {
-    std::sort(depth.begin(), depth.end());
-  } else {
-    std::sort(depth.begin(), depth.end(), std::greater<>());
-  }
+  if (order == Order::kFrontToBack) std::sort(depth.begin(), depth.end());
+  if (order == Order::kBackToFront) std::sort(depth.begin(), depth.end(), std::greater<>());
   scene::Mesh mesh;
   mesh.x.reserve(depth.size() * 3);
   mesh.y.reserve(depth.size() * 3);
@@ -103,19 +110,19 @@ scene::Scene FillScene(int leg, bool front_to_back) {
 
 // One scene at a time: the 10 px one holds 4M triangles (~190 MB) in --full,
 // and the cases run leg by leg, so at most a few regenerations happen.
-const scene::Scene& CachedFillScene(int leg, bool front_to_back) {
+const scene::Scene& CachedFillScene(int leg, Order order) {
   static scene::Scene cached;
   static int cached_key = -1;
-  const int key = leg * 2 + (front_to_back ? 1 : 0);
+  const int key = leg * 3 + static_cast<int>(order);
   if (key != cached_key) {
-    cached = FillScene(leg, front_to_back);
+    cached = FillScene(leg, order);
     cached_key = key;
   }
   return cached;
 }
 
-void BM_Fillrate(benchmark::State& state, int leg, bool front_to_back, int threads) {
-  const scene::Scene& s = CachedFillScene(leg, front_to_back);
+void BM_Fillrate(benchmark::State& state, int leg, Order order, int threads) {
+  const scene::Scene& s = CachedFillScene(leg, order);
   RenderOptions options;
   options.threads = threads;
   const std::optional<api::Frame> frame = bench::RunFrames(state, api::Renderer(options), s);
@@ -127,18 +134,22 @@ void BM_Fillrate(benchmark::State& state, int leg, bool front_to_back, int threa
   state.counters["mhz_calibrated"] = calibrated ? 1.0 : 0.0;
 }
 
+void RegisterCase(int leg, Order order, int threads) {
+  const char* names[] = {"/front_to_back", "/back_to_front", "/index_order"};
+  const std::string name = std::string("BM_Fillrate/leg:") + std::to_string(leg) +
+                           names[static_cast<int>(order)] + "/threads:" + std::to_string(threads);
+  auto* b = benchmark::RegisterBenchmark(name.c_str(), BM_Fillrate, leg, order, threads);
+  b->Unit(benchmark::kMillisecond)->UseRealTime();
+  bench::KeepFastest(b);
+}
+
 void Register() {
+  for (const int leg : kMicroLegs) {
+    for (const int threads : bench::ThreadList()) RegisterCase(leg, Order::kIndex, threads);
+  }
   for (const int leg : kLegs) {
-    for (const bool front_to_back : {true, false}) {
-      for (const int threads : bench::ThreadList()) {
-        const std::string name = std::string("BM_Fillrate/leg:") + std::to_string(leg) +
-                                 (front_to_back ? "/front_to_back" : "/back_to_front") +
-                                 "/threads:" + std::to_string(threads);
-        auto* b = benchmark::RegisterBenchmark(name.c_str(), BM_Fillrate, leg, front_to_back,
-                                               threads);
-        b->Unit(benchmark::kMillisecond)->UseRealTime();
-        bench::KeepFastest(b);
-      }
+    for (const Order order : {Order::kFrontToBack, Order::kBackToFront}) {
+      for (const int threads : bench::ThreadList()) RegisterCase(leg, order, threads);
     }
   }
 }

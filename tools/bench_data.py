@@ -243,6 +243,12 @@ class BenchData:
             if t is not None and emb is not None:
                 checks.append({"what": f"{w}: faster than Embree trace", "target": "≥ 3×",
                                "measured": f"{emb / t:.2f}×", "met": emb / t >= 3})
+        for b in self.family("fillrate_bench", "Fillrate"):
+            if b["pos"][0] == "index_order" and b["params"]["threads"] == "1":
+                rate = fill_rates(b)["mtris"]
+                checks.append({"what": f"{b['params']['leg']} px triangles, index order, "
+                                       "per core", "target": "≥ 100 M/s",
+                               "measured": f"{rate:.1f} M/s", "met": rate >= 100})
         scaling = self.family("raster_bench", "Scaling")
         one = {b["pos"][0]: ms(b) for b in scaling if b["params"]["threads"] == "1"}
         for b in scaling:

@@ -185,7 +185,8 @@ def fillrate_section(data):
              "(1…50), legs axis-aligned, the right angle at a random corner; depth only, "
              "cull frustum, tiled engine. The total area per frame is the same for every leg "
              "(the count falls as 1/leg²; the paper also lowers the count as the leg grows, "
-             "within 4M…256K). Pixels are the triangles' nominal area; cycles per pixel = "
+             "within 4M…256K); the micro legs of 1, 2 and 4 px, in index order (depths as "
+             "generated), keep the 10 px count. Pixels are the triangles' nominal area; cycles per pixel = "
              f"time × {mhz:.0f} MHz (nominal, from the {source}) × threads / pixels; "
              "'written' is the share of those pixels that passed the depth test.", ""] +
             table(["leg px", "order", "threads", "triangles", "ms", "MTris/s", "GPixels/s",
