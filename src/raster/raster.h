@@ -53,9 +53,12 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// both depend on tile_px), times raster.vertex, raster.frontend and
 /// raster.bin (shares of the per-chunk setup-and-bin loop, by CPU time over
 /// the workers), raster.backend (the tile stage) and raster.other (the rest
-/// of the frame: cluster culling, planning, clearing untouched tiles), sets
-/// counts.threads and
-/// stats.info engine=tiled, isa=<SIMD target that ran>. The hierarchical
+/// of the frame: cluster culling, planning, clearing untouched tiles),
+/// blocks.narrow_rejected_hiz and blocks.rows32_behind (narrow boxes, and
+/// vectors of the int32 rows, behind the triangle's nearest depth),
+/// records.small, records.wide and records.full under the fast contract
+/// (32-byte, 64-byte and full records), sets counts.threads and
+/// stats.info engine=tiled, isa=<ToString of the Isa that ran>. The hierarchical
 /// depth and kCullOcclusion are conservative: the output is the same with
 /// or without them.
 /// options.threads workers (0: all hardware threads) run in a task arena of
