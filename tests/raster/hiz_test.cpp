@@ -16,7 +16,6 @@
 #include "raster/detail/setup.h"
 #include "raster/detail/tile.h"
 #include "raster/detail/tiled.h"
-#include "raster/detail/vertex.h"
 #include "raster/raster.h"
 #include "raster/test_oracle.h"
 
@@ -210,11 +209,9 @@ TEST(RasterHiZ, FastNearestDepthBoundsEveryCoveredSample) {
     options.precision = Precision::kFast;
     const detail::SetupContext context = detail::MakeSetupContext(s, options, pattern);
     const scene::Mesh& mesh = s.meshes[0];
-    detail::ClipSpaceVertices vertices;
-    detail::TransformVertices(mesh, detail::ViewProjection(s, options) * s.instances[0].model,
-                              context.planes, vertices);
+    const glm::dmat4 mvp = detail::ViewProjection(s, options);  // identity model
     detail::SetupBatch batch;
-    detail::SetupTriangles(context, {&mesh, &vertices, 0, mesh.num_triangles(), &where}, batch);
+    detail::SetupTriangles(context, {&mesh, nullptr, 0, mesh.num_triangles(), &where, &mvp}, batch);
     const detail::SampleContext sc{s.width,           context.subpixel_bits, depth,
                                    &context.sample_x, &context.sample_y,     false,
                                    Precision::kFast};
