@@ -284,8 +284,7 @@ class FastRun : public ABufferRun {
       }
     }
     if (any_nan) return false;
-    const float nearest = NearestBlockDepth(t, sc_.subpixel_bits, bounds_, box, sc_.format,
-                                            Precision::kExact);
+    const float nearest = NearestBlockDepth(t, sc_.subpixel_bits, bounds_, box, sc_.format);
     return Closer(sc_.format, farthest, nearest);
   }
 

@@ -41,7 +41,8 @@ TileTables MakeTileTables(const SampleContext& context) {
     tab.row_x[k] = (k / num_samples) + static_cast<double>(ox) * unit;
     tab.row_y[k] = static_cast<double>((*context.sample_y)[k % num_samples]) * unit;
   }
-  const std::size_t lane_entries = static_cast<std::size_t>(kRows32Px) * num_samples + kTableLanes32;
+  const std::size_t lane_entries =
+      static_cast<std::size_t>(kRows32Px) * num_samples + kTableLanes32;
   tab.lane_ox.assign(lane_entries, 0);
   tab.lane_oy.assign(lane_entries, 0);
   for (std::size_t k = 0; k < lane_entries; ++k) {
@@ -64,10 +65,10 @@ TileTables MakeTileTables(const SampleContext& context) {
     for (int k = 0; k < kDirectSamples; ++k) {
       const int pixel = k / num_samples, s = k % num_samples;
       const int col = pixel % w, row = pixel / w;
-      tab.small_fx[first + k] = static_cast<double>(
-          SampleToFixed(col, (*context.sample_x)[s], bits));
-      tab.small_fy[first + k] = static_cast<double>(
-          SampleToFixed(row, (*context.sample_y)[s], bits));
+      tab.small_fx[first + k] =
+          static_cast<double>(SampleToFixed(col, (*context.sample_x)[s], bits));
+      tab.small_fy[first + k] =
+          static_cast<double>(SampleToFixed(row, (*context.sample_y)[s], bits));
       tab.small_index[first + k] =
           (static_cast<std::int64_t>(row) * context.width + col) * num_samples + s;
       // Offsets below 2^20, indices below 16 rows of 65536 pixels of 64
@@ -103,7 +104,7 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 }
 
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
-                        const PixelRect& block, DepthFormat format, Precision precision) {
+                        const PixelRect& block, DepthFormat format) {
   // Exact: a power of two, and conversions of |fixed| < 2^30.
   const double unit = 1.0 / static_cast<double>(std::int64_t{1} << bits);
   const double xs[2] = {static_cast<double>(SampleToFixed(block.x0, bounds.ox_min, bits)) * unit,
@@ -118,15 +119,15 @@ float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& b
     for (double y : ys) {
       const double d = p.Evaluate(x, y);
       nearest = reversed ? std::max(nearest, d) : std::min(nearest, d);
-      scale = std::max(scale, std::fabs(p.d0) + std::fabs((x - p.x0) * p.ddx) +
-                                  std::fabs((y - p.y0) * p.ddy));
+      scale = std::max(
+          scale, std::fabs(p.d0) + std::fabs((x - p.x0) * p.ddx) + std::fabs((y - p.y0) * p.ddy));
     }
   }
   // Evaluate() rounds 5 times (two subtractions, two products, two sums
   // minus one): each value is within 5 u · scale + O(u²) of the exact plane,
   // u = 2^-53, at a sample and at a corner alike. 2^-48 · scale (= 32 u ·
   // scale) covers both with room to spare.
-  const double margin = scale * 0x1p-48 + (UsesFastDepth(t, precision) ? t.fast.bound : 0.0);
+  const double margin = scale * 0x1p-48;
   nearest = reversed ? nearest + margin : nearest - margin;
   return StoreDepth(format, std::clamp(nearest, 0.0, 1.0));
 }
@@ -140,7 +141,8 @@ float FastNearestDepth(float z0, float dz1, float dz2, DepthFormat format) {
   // second-order terms and the double roundings here.
   const double y[3] = {z0, static_cast<double>(z0) + dz1, static_cast<double>(z0) + dz2};
   const double m = std::max({std::fabs(y[0]), std::fabs(y[1]), std::fabs(y[2])});
-  const double delta = std::max(std::fabs(static_cast<double>(dz1)), std::fabs(static_cast<double>(dz2)));
+  const double delta =
+      std::max(std::fabs(static_cast<double>(dz1)), std::fabs(static_cast<double>(dz2)));
   const double margin = (2.0 * m + 10.0 * delta) * 0x1p-24;
   const double nearest = format == DepthFormat::kF32Reversed
                              ? std::max({y[0], y[1], y[2]}) + margin

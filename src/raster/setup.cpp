@@ -238,13 +238,10 @@ bool MakeDepthPlane(const std::array<glm::dvec3, 3>& p, DepthPlane& plane) {
 void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
   // Edge k runs from vertex k+1 to vertex k+2 (MakeTriangleEdges).
   const Edge* from_vertex[3] = {&t.edges[2], &t.edges[0], &t.edges[1]};
-  double z[3], scale = 0.0;
+  double z[3];
   for (int k = 0; k < 3; ++k) {
-    const double x = FixedToPixels(from_vertex[k]->x0, subpixel_bits);
-    const double y = FixedToPixels(from_vertex[k]->y0, subpixel_bits);
-    z[k] = t.depth.Evaluate(x, y);
-    scale = std::max(scale, std::fabs(t.depth.d0) + std::fabs((x - t.depth.x0) * t.depth.ddx) +
-                                std::fabs((y - t.depth.y0) * t.depth.ddy));
+    z[k] = t.depth.Evaluate(FixedToPixels(from_vertex[k]->x0, subpixel_bits),
+                            FixedToPixels(from_vertex[k]->y0, subpixel_bits));
   }
   FastDepth& f = t.fast;
   f.z0 = static_cast<float>(z[0]);
@@ -256,18 +253,8 @@ void SetFastDepth(RasterTriangle& t, int subpixel_bits) {
   f.twice_area = static_cast<float>(static_cast<double>(area2));
   // Terms below 2^100 keep every product and sum of a sample finite.
   constexpr float kLargest = 0x1p100f;
-  f.finite = std::fabs(f.z0) < kLargest && std::fabs(f.dz1) < kLargest &&
-             std::fabs(f.dz2) < kLargest;
-  // docs/verification.md derives |fast - plane| <= u (2M + 7Δ) + O(u²),
-  // u = 2^-24, M the largest |z_k|, Δ the largest |z_k - z_0|; the factor
-  // 1 + 2^-10 holds the second-order terms, and 2^-48 · scale the double
-  // evaluations of the plane (5 roundings each at a vertex and at the
-  // sample, as NearestBlockDepth's margin).
-  const double m = std::max({std::fabs(z[0]), std::fabs(z[1]), std::fabs(z[2])});
-  const double delta = std::max(std::fabs(z[1] - z[0]), std::fabs(z[2] - z[0]));
-  // Powers of two as constants: exact products, no ldexp call per triangle.
-  f.bound = f.finite ? (2.0 * m + 7.0 * delta) * (1.0 + 0x1p-10) * 0x1p-24 + scale * 0x1p-48
-                     : 0.0;
+  f.finite =
+      std::fabs(f.z0) < kLargest && std::fabs(f.dz1) < kLargest && std::fabs(f.dz2) < kLargest;
 }
 
 CompactTriangle MakeCompact(const RasterTriangle& t) {
@@ -283,7 +270,6 @@ CompactTriangle MakeCompact(const RasterTriangle& t) {
   c.dz1 = t.fast.dz1;
   c.dz2 = t.fast.dz2;
   c.twice_area = t.fast.twice_area;
-  c.bound = t.fast.bound;
   c.px_min = static_cast<std::uint16_t>(t.px_min);
   c.px_max = static_cast<std::uint16_t>(t.px_max);
   c.py_min = static_cast<std::uint16_t>(t.py_min);

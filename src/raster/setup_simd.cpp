@@ -57,7 +57,6 @@ struct Lanes {
   alignas(64) double inv_w[3][kMaxLanes];
   // The fast contract's terms (SetFastDepth), when the context asks for them.
   alignas(64) float z0[kMaxLanes], dz1[kMaxLanes], dz2[kMaxLanes], twice_area[kMaxLanes];
-  alignas(64) double bound[kMaxLanes];
   alignas(64) std::int64_t finite[kMaxLanes];
 };
 
@@ -137,7 +136,7 @@ void StoreEdge(VI from_x, VI from_y, VI to_x, VI to_y, int e, Lanes& out) {
 // SetFastDepth of setup.cpp per lane, operation by operation: the plane
 // (anchored at corner 0, gradient ddx, ddy) at the snapped corners in double,
 // rounded to fp32; the doubled area (`area2`, positive) to fp32 through
-// double; the finiteness test and the bound in the same order of operations.
+// double; the finiteness test in the same order of operations.
 void StoreFastDepth(const SetupContext& context, const VI fx[3], const VI fy[3], const VD plane[5],
                     VI area2, Lanes& out) {
   const DD dd;
@@ -145,12 +144,10 @@ void StoreFastDepth(const SetupContext& context, const VI fx[3], const VI fy[3],
   const VD unit = hn::Set(dd, 1.0 / FixedScale(context.subpixel_bits));
   const VD x0 = plane[0], y0 = plane[1], d0 = plane[2], ddx = plane[3], ddy = plane[4];
   VD z[3];
-  VD scale = hn::Zero(dd);
   for (int k = 0; k < 3; ++k) {
     const VD tx = hn::Mul(hn::Sub(hn::Mul(hn::ConvertTo(dd, fx[k]), unit), x0), ddx);
     const VD ty = hn::Mul(hn::Sub(hn::Mul(hn::ConvertTo(dd, fy[k]), unit), y0), ddy);
     z[k] = hn::Add(d0, hn::Add(tx, ty));
-    scale = hn::Max(scale, hn::Add(hn::Add(hn::Abs(d0), hn::Abs(tx)), hn::Abs(ty)));
   }
   const auto z0 = hn::DemoteTo(df, z[0]);
   const auto dz1 = hn::Sub(hn::DemoteTo(df, z[1]), z0);
@@ -161,17 +158,10 @@ void StoreFastDepth(const SetupContext& context, const VI fx[3], const VI fy[3],
     return hn::Lt(hn::Abs(hn::PromoteTo(dd, v)), largest);
   };
   const hn::Mask<DD> finite = hn::And(small_term(z0), hn::And(small_term(dz1), small_term(dz2)));
-  const VD m = hn::Max(hn::Abs(z[0]), hn::Max(hn::Abs(z[1]), hn::Abs(z[2])));
-  const VD delta = hn::Max(hn::Abs(hn::Sub(z[1], z[0])), hn::Abs(hn::Sub(z[2], z[0])));
-  const VD first = hn::Add(hn::Mul(hn::Set(dd, 2.0), m), hn::Mul(hn::Set(dd, 7.0), delta));
-  const VD bound =
-      hn::Add(hn::Mul(hn::Mul(first, hn::Set(dd, 1.0 + 0x1p-10)), hn::Set(dd, 0x1p-24)),
-              hn::Mul(scale, hn::Set(dd, 0x1p-48)));
   hn::Store(z0, df, out.z0);
   hn::Store(dz1, df, out.dz1);
   hn::Store(dz2, df, out.dz2);
   hn::Store(hn::DemoteTo(df, hn::ConvertTo(dd, area2)), df, out.twice_area);
-  hn::Store(hn::IfThenElseZero(finite, bound), dd, out.bound);
   hn::Store(hn::VecFromMask(DI(), hn::RebindMask(DI(), finite)), DI(), out.finite);
 }
 
@@ -298,7 +288,6 @@ void AppendRecord(const Lanes& l, int j, std::uint32_t prim, const SetupContext&
     t.fast.dz1 = l.dz1[j];
     t.fast.dz2 = l.dz2[j];
     t.fast.twice_area = l.twice_area[j];
-    t.fast.bound = l.bound[j];
     t.fast.finite = l.finite[j] != 0;
   }
 }
@@ -328,7 +317,6 @@ void AppendCompact(const Lanes& l, int j, std::uint32_t prim, int bits, SetupBat
   c.dz1 = l.dz1[j];
   c.dz2 = l.dz2[j];
   c.twice_area = l.twice_area[j];
-  c.bound = l.bound[j];
   c.px_min = static_cast<std::uint16_t>(l.px_min[j]);
   c.px_max = static_cast<std::uint16_t>(l.px_max[j]);
   c.py_min = static_cast<std::uint16_t>(l.py_min[j]);

@@ -390,10 +390,10 @@ std::optional<float> TriangleNearest(const RasterTriangle& t, const SampleContex
 bool HiddenBehind(const RasterTriangle& t, std::optional<float> triangle_nearest,
                   const TileInput& input, const PixelRect& part) {
   const SampleContext& context = *input.context;
-  const float nearest = triangle_nearest
-                            ? *triangle_nearest
-                            : NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds,
-                                                part, context.format, context.precision);
+  const float nearest =
+      triangle_nearest
+          ? *triangle_nearest
+          : NearestBlockDepth(t, context.subpixel_bits, input.tables->bounds, part, context.format);
   const float farthest =
       FarthestStored(*input.visibility, part, context.format == DepthFormat::kF32Reversed);
   return !DepthCloser(context.format, nearest, farthest);

@@ -96,7 +96,6 @@ TEST(RasterCompact, TileKernelReadsCompactRecordsAsTheFullOnes) {
         // Every fifth record on the exact plane, as if its fast terms overflowed.
         for (std::size_t i = 0; i < full.triangles.size(); i += 5) {
           full.triangles[i].fast.finite = false;
-          full.triangles[i].fast.bound = 0.0;
         }
         detail::SetupBatch compact;
         compact.triangles = full.triangles;

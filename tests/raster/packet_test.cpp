@@ -85,7 +85,6 @@ void ExpectCompactStandsFor(const detail::SetupBatch& full, const detail::SetupB
       ASSERT_EQ(c.full, detail::kNoFullRecord) << what;
       EXPECT_FALSE(detail::FitsSmallRecord(c, context.subpixel_bits)) << what;
       detail::ExpandCompact(c, e);
-      EXPECT_EQ(e.fast.bound, t.fast.bound) << what;
     } else {
       detail::ExpandSmall(s, context.subpixel_bits, context.width, context.height, e);
     }

@@ -43,7 +43,7 @@ inline constexpr bool kHaveRows32 = false;
 inline bool SmallExtentFitsInt32(const RasterTriangle& t, int bits) {
   std::int64_t extent = 0;
   for (const Edge& e : t.edges) extent = std::max({extent, std::abs(e.dx), std::abs(e.dy)});
-  return extent + (std::int64_t{1} << bits) < (std::int64_t{1} << 15);
+  return ExtentBelow15Bits(extent, bits);
 }
 
 // Whether every edge value (with its bias) at the samples of `box` lies in

@@ -50,15 +50,15 @@ struct DepthPlane {
 /// docs/verification.md "The fast contract's bound"): the depth plane
 /// evaluated in double at the three snapped vertices v0, v1, v2 (positive
 /// winding) and rounded to fp32, z0 and the fp32 differences z1 - z0, z2 -
-/// z0; the doubled snapped area in fp32; and `bound`, the largest |fast -
-/// plane| at any sample the triangle covers, in window-depth units. When a
+/// z0; and the doubled snapped area in fp32. (Their distance from the plane
+/// is bounded in docs/verification.md; compare evaluates that bound from the
+/// exact geometry, FastDepthBound, so setup keeps none.) When a
 /// term is not a finite float (a plane steeper than fp32 can hold at a
 /// vertex), `finite` is false and the triangle's samples take the exact
 /// contract's depth.
 struct FastDepth {
   float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f;
   float twice_area = 1.0f;
-  double bound = 0.0;
   bool finite = false;
 };
 
@@ -106,7 +106,6 @@ struct alignas(64) CompactTriangle {
   std::uint32_t prim = 0;
   std::uint32_t full = kNoFullRecord;
   float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f, twice_area = 1.0f;
-  double bound = 0.0;
   std::uint16_t px_min = 0, px_max = 0, py_min = 0, py_max = 0;
 };
 static_assert(sizeof(CompactTriangle) == 64, "a compact record is one cache line");
@@ -134,7 +133,7 @@ inline void ExpandCompact(const CompactTriangle& c, RasterTriangle& t) {
   t.edges = MakeTriangleEdges(
       {FixedPoint{c.x[0], c.y[0]}, FixedPoint{c.x[1], c.y[1]}, FixedPoint{c.x[2], c.y[2]}});
   SetTileFields(PixelBox{c.px_min, c.px_max, c.py_min, c.py_max},
-                FastDepth{c.z0, c.dz1, c.dz2, c.twice_area, c.bound, true}, c.prim, t);
+                FastDepth{c.z0, c.dz1, c.dz2, c.twice_area, true}, c.prim, t);
 }
 
 /// The 32-byte record of the z-buffer under the fast contract, for a
@@ -160,11 +159,18 @@ struct alignas(32) SmallRecord {
 };
 static_assert(sizeof(SmallRecord) == 32, "two small records share a cache line");
 
-/// Whether a triangle whose snapped vertices' box is [lo, hi] (fixed
-/// point) fits a SmallRecord: its extent plus a pixel below 2^15 units.
+/// Whether a triangle's extent (fixed point, the larger side of its snapped
+/// vertices' box) plus a pixel is below 2^15 units: its vertices then fit a
+/// SmallRecord's int16 offsets, and its edge values over its box fit int32
+/// (the int32 kernels, SmallExtentFitsInt32).
+inline bool ExtentBelow15Bits(std::int64_t extent, int bits) {
+  return extent + (std::int64_t{1} << bits) < (std::int64_t{1} << 15);
+}
+
+/// ExtentBelow15Bits for a triangle whose snapped vertices' box is [lo, hi].
 inline bool ExtentFitsSmallRecord(std::int64_t lo_x, std::int64_t hi_x, std::int64_t lo_y,
                                   std::int64_t hi_y, int bits) {
-  return std::max(hi_x - lo_x, hi_y - lo_y) + (std::int64_t{1} << bits) < (std::int64_t{1} << 15);
+  return ExtentBelow15Bits(std::max(hi_x - lo_x, hi_y - lo_y), bits);
 }
 
 /// Whether a compact record fits a SmallRecord (the extent, and finite fast
@@ -212,8 +218,7 @@ inline PixelBox SmallRecordBox(const SmallRecord& s, int bits, int width, int he
 }
 
 /// The record a small one stands for, as ExpandCompact (2A from the
-/// vertices exactly as SetFastDepth computes it; `fast.bound` is not kept:
-/// nothing the tile stage does with a small record reads it).
+/// vertices exactly as SetFastDepth computes it).
 inline void ExpandSmall(const SmallRecord& s, int bits, int width, int height, RasterTriangle& t) {
   const std::int64_t origin_x = std::int64_t{s.ox} << bits;
   const std::int64_t origin_y = std::int64_t{s.oy} << bits;
@@ -227,8 +232,8 @@ inline void ExpandSmall(const SmallRecord& s, int bits, int width, int height, R
   const std::int32_t ax = s.x[1] - s.x[0], ay = s.y[1] - s.y[0];
   const std::int32_t bx = s.x[2] - s.x[0], by = s.y[2] - s.y[0];
   SetTileFields(SmallRecordBox(s, bits, width, height),
-                FastDepth{s.z0, s.dz1, s.dz2, static_cast<float>(ax * by - ay * bx), 0.0, true},
-                s.prim, t);
+                FastDepth{s.z0, s.dz1, s.dz2, static_cast<float>(ax * by - ay * bx), true}, s.prim,
+                t);
 }
 
 /// Fills t.fast from t.edges (snapped vertices, edge k opposite vertex k)

@@ -179,11 +179,10 @@ BlockClass ClassifyBlock(const RasterTriangle& t, int bits, const SampleBounds& 
 /// block whose farthest stored depth is not farther than it can be skipped.
 /// The plane is affine, so its extremes over the block's sample box lie at
 /// the box corners; a margin covers the rounding of the per-sample
-/// evaluation (see block.cpp), and clamping and storing are monotonic.
-/// Under the fast contract the margin also holds t.fast.bound, the fast
-/// depth's largest distance from the plane at a covered sample.
+/// evaluation (see block.cpp), and clamping and storing are monotonic. For
+/// the exact contract's depth (the fast one has FastNearestDepth).
 float NearestBlockDepth(const RasterTriangle& t, int bits, const SampleBounds& bounds,
-                        const PixelRect& block, DepthFormat format, Precision precision);
+                        const PixelRect& block, DepthFormat format);
 
 /// A stored depth at least as close as any the fast contract gives a
 /// covered sample of a triangle with fp32 terms z0, dz1, dz2 (finite), from
