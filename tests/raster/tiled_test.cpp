@@ -159,7 +159,9 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
           const Stats stats = ExpectTiledMatches(s, options, pattern);
           EXPECT_EQ(stats.info.at("isa"), probe_stats.info.at("isa"));
           // The name that ran is the one asked for (auto: one of the four).
-          if (std::string(isa) != "auto") EXPECT_EQ(stats.info.at("isa"), isa);
+          if (std::string(isa) != "auto") {
+            EXPECT_EQ(stats.info.at("isa"), isa);
+          }
           EXPECT_TRUE(ParseIsa(stats.info.at("isa")).has_value());
           EXPECT_EQ(stats.info.at("precision"), ToString(precision));
         }
