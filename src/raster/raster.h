@@ -57,7 +57,9 @@ void RasterizeReference(const scene::Scene& scene, const RenderOptions& options,
 /// blocks.narrow_rejected_hiz and blocks.rows32_behind (narrow boxes, and
 /// vectors of the int32 rows, behind the triangle's nearest depth),
 /// records.small, records.wide and records.full under the fast contract
-/// (32-byte, 64-byte and full records), sets counts.threads and
+/// (32-byte, 64-byte and full records), vertices.pass (vertices the
+/// frame's vertex pass transformed: meshes whose vertex order does not
+/// follow their triangles, under the fast contract), sets counts.threads and
 /// stats.info engine=tiled, isa=<ToString of the Isa that ran>. The hierarchical
 /// depth and kCullOcclusion are conservative: the output is the same with
 /// or without them.

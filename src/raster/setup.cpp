@@ -64,8 +64,10 @@ glm::dvec3 UnitBary(int k) {
 // Where corner k of triangle t lives in the arrays setup reads.
 struct VertexView {
   const ClipSpaceVertices* clip = nullptr;
-  const ScreenCorners* screen = nullptr;  // null: project per corner
-  std::size_t num_vertices = 0;            // of the mesh, for the range check
+  bool projected = false;  // false: project per corner
+  CornerArrays screen;
+  const std::uint32_t* outcode = nullptr;
+  std::size_t num_vertices = 0;  // of the mesh, for the range check
   std::size_t base = 0, begin = 0;
   bool per_corner = false;
 
@@ -73,6 +75,16 @@ struct VertexView {
     return per_corner ? 3 * (t - begin) + static_cast<std::size_t>(k) : id - base;
   }
 };
+
+// The smallest and largest vertex id triangles [begin, end) use, and the
+// window that spans them (0 if none is in range). Ids out of range are left
+// out (the triangle loop reports them).
+std::size_t IndexSpan(const SetupContext& context, const scene::Mesh& mesh, std::size_t begin,
+                      std::size_t end, std::uint32_t& lo, std::uint32_t& hi) {
+  IndexRange(context.target, mesh.indices.data() + 3 * begin, 3 * (end - begin),
+             mesh.num_vertices(), lo, hi);
+  return lo <= hi ? std::size_t{hi} - lo + 1 : 0;
+}
 
 // Transforms the vertices of the source's triangles into the window (see
 // VertexWindow) and projects those that need no clipping.
@@ -82,10 +94,8 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
   const std::size_t num_vertices = mesh.num_vertices();
   const std::uint32_t* ids = mesh.indices.data() + 3 * source.begin;
   const std::size_t corners = 3 * (source.end - source.begin);
-  // Ids out of range are left out (the triangle loop reports them).
   std::uint32_t lo = 0, hi = 0;
-  IndexRange(context.target, ids, corners, num_vertices, lo, hi);
-  const std::size_t span = lo <= hi ? std::size_t{hi} - lo + 1 : 0;
+  const std::size_t span = IndexSpan(context, mesh, source.begin, source.end, lo, hi);
   window.per_corner = span > kWindowSlotsPerCorner * corners;
   window.base = lo <= hi ? lo : 0;
   const std::size_t slots = window.per_corner ? corners : span;
@@ -119,13 +129,43 @@ VertexView PrepareWindow(const SetupContext& context, const SetupSource& source,
   }
   VertexView view;
   view.clip = &window.clip;
-  view.screen = &window.screen;
+  view.projected = true;
+  view.screen = window.screen;
+  view.outcode = window.clip.outcode.data();
   view.num_vertices = num_vertices;
   view.base = window.base;
   view.begin = source.begin;
   view.per_corner = window.per_corner;
   return view;
 }
+
+}  // namespace
+
+bool WindowIsPerCorner(const SetupContext& context, const scene::Mesh& mesh, std::size_t begin,
+                       std::size_t end) {
+  std::uint32_t lo = 0, hi = 0;
+  return IndexSpan(context, mesh, begin, end, lo, hi) > kWindowSlotsPerCorner * 3 * (end - begin);
+}
+
+void MeshVertexRange(const SetupContext& context, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                     std::size_t begin, std::size_t end, MeshVertices& out) {
+  TransformVertexRange(context.target, mesh, mvp, context.planes, begin, end, out.clip);
+  const ClipSpaceVertices& c = out.clip;
+  if (context.target != 0) {
+    ProjectVertexRecordsSimd(context.target, {context.width, context.height, context.subpixel_bits},
+                             c, begin, end, out.records.data());
+    return;
+  }
+  for (std::size_t j = begin; j < end; ++j) {
+    if (c.outcode[j] & kOutNeedsClip) continue;  // never read
+    ScreenRecord& r = out.records[j];
+    const ScreenPosition p = Project(context, c.Position(j));
+    r.x = p.x, r.y = p.y, r.d = p.d;
+    r.fx = static_cast<std::int32_t>(p.fixed.x), r.fy = static_cast<std::int32_t>(p.fixed.y);
+  }
+}
+
+namespace {
 
 // ceil(v / 2^bits) for any sign (>> is an arithmetic, flooring shift).
 std::int64_t CeilShift(std::int64_t v, int bits) { return -((-v) >> bits); }
@@ -320,7 +360,7 @@ bool BoxContainsSample(const SetupContext& context, const FixedPoint& lo, const 
   return false;
 }
 
-void SetupUnclipped(const SetupContext& context, const ScreenCorners& screen,
+void SetupUnclipped(const SetupContext& context, const CornerArrays& screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch) {
   std::array<ScreenVertex, 3> v;
@@ -336,6 +376,11 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
   if (source.vertices) {
     view.clip = source.vertices;
     view.num_vertices = source.vertices->x.size();
+    view.outcode = source.vertices->outcode.data();
+    if (source.records) {
+      view.projected = true;
+      view.screen = CornerArrays(source.records);
+    }
   } else {
     const auto start = std::chrono::steady_clock::now();
     view = PrepareWindow(context, source, batch.window);
@@ -347,20 +392,19 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
   // Packet setup needs the cached screen positions (and slots that fit the
   // packet's 32-bit entries); it is chosen once per batch.
   const PacketSetup packet_setup =
-      context.target != 0 && view.screen &&
-              batch.window.screen.size() <= std::numeric_limits<std::uint32_t>::max()
+      context.target != 0 && view.projected &&
+              view.num_vertices <= std::numeric_limits<std::uint32_t>::max()
           ? PacketSetupFor(context.target)
           : nullptr;
   TrianglePacket packet;
   const auto flush = [&] {
-    if (packet.size > 0) packet_setup(context, *view.screen, packet, batch);
+    if (packet.size > 0) packet_setup(context, view.screen, packet, batch);
   };
   const PacketCollect collect = packet_setup ? PacketCollectFor(context.target) : nullptr;
   PacketSource packet_source;
   if (collect) {
-    packet_source = PacketSource{indices.data(), view.num_vertices, vertices.outcode.data(),
-                                 view.screen,    view.base,         view.begin,
-                                 view.per_corner};
+    packet_source = PacketSource{indices.data(), view.num_vertices, view.outcode,   view.screen,
+                                 view.base,      view.begin,        view.per_corner};
   }
   for (std::size_t t = source.begin; t < source.end; ++t) {
     // Runs of triangles that need no clipping go through packet collection;
@@ -407,8 +451,8 @@ void SetupTriangles(const SetupContext& context, const SetupSource& source, Setu
       // Unclipped: the polygon would be the triangle itself, one fan piece.
       std::array<ScreenVertex, 3> v;
       for (int k = 0; k < 3; ++k) {
-        v[k] = view.screen ? FromPosition(view.screen->At(slot[k]), UnitBary(k))
-                           : ToScreen(context, {vertices.Position(slot[k]), UnitBary(k)});
+        v[k] = view.projected ? FromPosition(view.screen.At(slot[k]), UnitBary(k))
+                              : ToScreen(context, {vertices.Position(slot[k]), UnitBary(k)});
       }
       const std::size_t first = batch.triangles.size();
       CountFate(SetupPiece(context, v, static_cast<std::uint32_t>(t), batch.triangles),

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "raster/detail/fixed.h"
+#include "raster/detail/prefetch.h"
 #include "raster/detail/setup.h"
 #include "raster/detail/simd.h"
 
@@ -38,6 +39,8 @@ using MI = hn::Mask<DI>;
 // one vector of the target that runs.
 constexpr int kMaxLanes = 8;
 static_assert(kPacketTriangles % kMaxLanes == 0, "packets are whole vectors on every target");
+// How far ahead packet collection prefetches the vertex pass's records.
+constexpr std::size_t kPrefetchTriangles = 128;
 
 // What a lane produced, stored from the vectors for the records.
 enum LaneFate : std::int64_t {
@@ -61,15 +64,41 @@ struct Lanes {
 };
 
 // Corner k of packet entries [first, first + n) in the lanes, gathered from
-// the SoA screen positions; lanes [n, lanes) repeat entry first + n - 1, so
-// that they compute something harmless (their results are never read).
-// 1/w only when the records keep it (not compact ones).
+// the screen arrays (a window's or the vertex pass's); lanes [n, lanes) repeat entry first + n - 1,
+// so that they compute something harmless (their results are never read). 1/w only when the records
+// keep it (not compact ones).
 struct CornerLanes {
   VI fx[3], fy[3];
   VD x[3], y[3], d[3], inv_w[3];
 };
 
-CornerLanes GatherCorners(const SetupContext& context, const ScreenCorners& screen,
+// The kernels below come in two layouts of the corners' screen positions,
+// chosen once per packet: a window's SoA arrays (kRecords false) or the
+// vertex pass's records (true; CornerArrays). Slot indices are scaled by
+// the layout's shift before any gather.
+template <bool kRecords>
+HWY_INLINE VI ScaleSlots(VI slot) {
+  if constexpr (kRecords) return hn::ShiftLeft<kScreenRecordShift>(slot);
+  return slot;
+}
+
+// The snapped position of the corners at `index` (slots already scaled),
+// from a window's arrays or a record's 8-byte pair (x low, y high).
+template <bool kRecords>
+HWY_INLINE void SnappedCorner(const CornerArrays& screen, VI index, VI& fx, VI& fy) {
+  const DI di;
+  if constexpr (!kRecords) {
+    fx = hn::GatherIndex(di, screen.fx, index);
+    fy = hn::GatherIndex(di, screen.fy, index);
+    return;
+  }
+  const VI pair = hn::GatherIndex(di, screen.fxy, index);
+  fx = hn::ShiftRight<32>(hn::ShiftLeft<32>(pair));  // arithmetic: the sign of x
+  fy = hn::ShiftRight<32>(pair);
+}
+
+template <bool kRecords>
+CornerLanes GatherCorners(const SetupContext& context, const CornerArrays& screen,
                           const TrianglePacket& packet, int first, int n) {
   const DI di;
   const DD dd;
@@ -80,13 +109,14 @@ CornerLanes GatherCorners(const SetupContext& context, const ScreenCorners& scre
   for (int k = 0; k < 3; ++k) {
     // The packet's arrays hold a whole vector past any entry `first` starts.
     const VI loaded = hn::BitCast(di, hn::PromoteTo(du64, hn::LoadU(du, &packet.slot[k][first])));
-    const VI slot = hn::IfThenElse(valid, loaded, hn::Set(di, packet.slot[k][first + n - 1]));
-    c.fx[k] = hn::GatherIndex(di, screen.fx.data(), slot);
-    c.fy[k] = hn::GatherIndex(di, screen.fy.data(), slot);
-    c.x[k] = hn::GatherIndex(dd, screen.x.data(), slot);
-    c.y[k] = hn::GatherIndex(dd, screen.y.data(), slot);
-    c.d[k] = hn::GatherIndex(dd, screen.d.data(), slot);
-    c.inv_w[k] = context.compact ? hn::Zero(dd) : hn::GatherIndex(dd, screen.inv_w.data(), slot);
+    const VI slot = ScaleSlots<kRecords>(
+        hn::IfThenElse(valid, loaded, hn::Set(di, packet.slot[k][first + n - 1])));
+    c.x[k] = hn::GatherIndex(dd, screen.x, slot);
+    c.y[k] = hn::GatherIndex(dd, screen.y, slot);
+    c.d[k] = hn::GatherIndex(dd, screen.d, slot);
+    SnappedCorner<kRecords>(screen, slot, c.fx[k], c.fy[k]);
+    c.inv_w[k] =
+        context.compact || kRecords ? hn::Zero(dd) : hn::GatherIndex(dd, screen.inv_w, slot);
   }
   return c;
 }
@@ -324,13 +354,14 @@ void AppendCompact(const Lanes& l, int j, std::uint32_t prim, int bits, SetupBat
   AddCompact(c, bits, batch);
 }
 
-void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
-                     TrianglePacket& packet, SetupBatch& batch) {
+template <bool kRecords>
+void SetupPacketT(const SetupContext& context, const CornerArrays& screen, TrianglePacket& packet,
+                  SetupBatch& batch) {
   const int lanes = static_cast<int>(hn::Lanes(DI()));
   Lanes out;
   for (int first = 0; first < packet.size; first += lanes) {
     const int n = std::min(lanes, packet.size - first);
-    SetupVector(context, GatherCorners(context, screen, packet, first, n), out);
+    SetupVector(context, GatherCorners<kRecords>(context, screen, packet, first, n), out);
     for (int j = 0; j < n; ++j) {
       const std::uint32_t prim = packet.prim[first + j];
       const bool scalar = out.fate[j] == kLaneScalar ||
@@ -365,11 +396,21 @@ void SetupPacketSimd(const SetupContext& context, const ScreenCorners& screen,
   packet.size = 0;
 }
 
+void SetupPacketSimd(const SetupContext& context, const CornerArrays& screen,
+                     TrianglePacket& packet, SetupBatch& batch) {
+  if (screen.fxy) {
+    SetupPacketT<true>(context, screen, packet, batch);
+  } else {
+    SetupPacketT<false>(context, screen, packet, batch);
+  }
+}
+
 // SetupPiece's first two fates (zero area, then back-facing) of the lanes
 // in `keep`, from their snapped corners alone: counted here, so that only
 // the triangles left (most of a closed mesh's back half is culled) gather
 // the rest of their corners and set up. Returns the lanes left.
-hn::Mask<DU32> CullFacing(const SetupContext& context, const ScreenCorners& screen,
+template <bool kRecords>
+hn::Mask<DU32> CullFacing(const SetupContext& context, const CornerArrays& screen,
                           const hn::Vec<DU32> slot[3], hn::Mask<DU32> keep, SetupBatch& batch) {
   const DI di;
   const DU32 du;
@@ -381,9 +422,8 @@ hn::Mask<DU32> CullFacing(const SetupContext& context, const ScreenCorners& scre
   VI fx[3], fy[3];
   for (int k = 0; k < 3; ++k) {
     // Lanes not kept may read any slot of the window: all of them exist.
-    const VI index = hn::BitCast(di, hn::PromoteTo(du64, slot[k]));
-    fx[k] = hn::GatherIndex(di, screen.fx.data(), index);
-    fy[k] = hn::GatherIndex(di, screen.fy.data(), index);
+    const VI index = ScaleSlots<kRecords>(hn::BitCast(di, hn::PromoteTo(du64, slot[k])));
+    SnappedCorner<kRecords>(screen, index, fx[k], fy[k]);
   }
   const VI area2 = hn::Sub(hn::Mul(hn::Sub(fx[1], fx[0]), hn::Sub(fy[2], fy[0])),
                            hn::Mul(hn::Sub(fy[1], fy[0]), hn::Sub(fx[2], fx[0])));
@@ -402,9 +442,9 @@ hn::Mask<DU32> CullFacing(const SetupContext& context, const ScreenCorners& scre
 // ids deinterleaved, slots, outcodes gathered; a lane the loop must take
 // itself ends the run there, after the lanes before it are counted or
 // packed in order.
-std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& source,
-                              std::size_t t, std::size_t end, TrianglePacket& packet,
-                              SetupBatch& batch) {
+template <bool kRecords>
+std::size_t CollectPacketT(const SetupContext& context, const PacketSource& source, std::size_t t,
+                           std::size_t end, TrianglePacket& packet, SetupBatch& batch) {
   using DU = DU32;
   using DS = hn::Rebind<std::int32_t, DI>;
   const DU du;
@@ -417,7 +457,22 @@ std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& s
   const bool cull_frustum = (context.cull & kCullFrustum) != 0;
   // Ids at or above num_vertices (or above 2^32 - 1 vertices: none) stop the run.
   const bool ids_fit = source.num_vertices <= 0xFFFFFFFFu;
+  // The vertex pass's records are reached at random when the mesh's vertex
+  // order does not follow its triangles: the corners of triangles
+  // kPrefetchTriangles ahead are prefetched, so that their misses overlap.
+  const std::size_t prefetch_end = 3 * end;
   while (ids_fit && t + lanes <= end) {
+    if constexpr (kRecords) {
+      const std::size_t from = 3 * (t + kPrefetchTriangles);
+      const std::size_t to = std::min(prefetch_end, from + 3 * lanes);
+      for (std::size_t c = from; c < to; ++c) {
+        const std::uint32_t id = source.indices[c];
+        if (id < source.num_vertices) {
+          PrefetchLine(source.screen.x + (std::size_t{id} << kScreenRecordShift));
+          PrefetchLine(source.outcode + id);
+        }
+      }
+    }
     hn::Vec<DU> id[3];
     hn::LoadInterleaved3(du, source.indices + 3 * t, id[0], id[1], id[2]);
     auto bad = hn::Not(hn::Lt(id[0], num_vertices));
@@ -448,16 +503,25 @@ std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& s
     const auto taken = hn::FirstN(du, n);
     batch.counts.frustum += static_cast<std::int64_t>(hn::CountTrue(du, hn::And(culled, taken)));
     auto keep = hn::AndNot(culled, taken);
-    if (context.cull & kCullBackface) keep = CullFacing(context, *source.screen, slot, keep, batch);
+    if (context.cull & kCullBackface)
+      keep = CullFacing<kRecords>(context, source.screen, slot, keep, batch);
     const auto prim = hn::Add(hn::Iota(du, 0), hn::Set(du, static_cast<std::uint32_t>(t)));
     const int at = packet.size;
     for (int k = 0; k < 3; ++k) hn::CompressStore(slot[k], keep, du, packet.slot[k].data() + at);
     packet.size += static_cast<int>(hn::CompressStore(prim, keep, du, packet.prim.data() + at));
-    if (packet.size >= kPacketTriangles) SetupPacketSimd(context, *source.screen, packet, batch);
+    if (packet.size >= kPacketTriangles)
+      SetupPacketT<kRecords>(context, source.screen, packet, batch);
     t += n;
     if (n < lanes) return t;
   }
   return t;
+}
+
+std::size_t CollectPacketSimd(const SetupContext& context, const PacketSource& source,
+                              std::size_t t, std::size_t end, TrianglePacket& packet,
+                              SetupBatch& batch) {
+  return source.screen.fxy ? CollectPacketT<true>(context, source, t, end, packet, batch)
+                           : CollectPacketT<false>(context, source, t, end, packet, batch);
 }
 
 // The smallest and largest of ids[0 .. n) below num_vertices (lo > hi when

@@ -1,15 +1,14 @@
-// The tiled engine's frame: passes over bounded groups of triangle chunks:
-// parallel setup per chunk (shared with the reference; it transforms the
-// vertices its chunk uses, so no clip-space copy of a mesh is ever stored)
-// and binning per chunk, then one task per tile replaying the chunks' bins in
-// chunk order. Submission order, hence every depth tie, never depends on the
-// thread count, the tile size or the scheduling, so the output equals the
-// reference's bit for bit. Each tile clears its own samples on its first
-// visit, while they are in cache, and a last pass clears the tiles no
-// triangle touched, so the frame's buffer is written once; the frame's other
-// memory lives in a TiledWorkspace that a renderer keeps between frames.
-// Under the fast contract setup stores 32-byte records (64 bytes for the
-// few triangles too wide for them).
+// The tiled engine's frame: a vertex pass for meshes whose vertex order does
+// not follow their triangles, then passes over bounded groups of triangle
+// chunks: parallel setup per chunk (shared with the reference; for a mesh in
+// index order it transforms the vertices its chunk uses, so no clip-space
+// copy of the mesh is stored) and binning per chunk, then one task per tile replaying the chunks'
+// bins in chunk order. Submission order, hence every depth tie, never depends on the thread count,
+// the tile size or the scheduling, so the output equals the reference's bit for bit. Each tile
+// clears its own samples on its first visit, while they are in cache, and a last pass clears the
+// tiles no triangle touched, so the frame's buffer is written once; the frame's other memory lives
+// in a TiledWorkspace that a renderer keeps between frames. Under the fast contract setup stores
+// 32-byte records (64 bytes for the few triangles too wide for them).
 #include <algorithm>
 #include <chrono>
 #include <exception>
@@ -105,6 +104,9 @@ struct TiledWorkspace::State {
   // Per worker: the vertex window a chunk's setup uses while it runs (a
   // window per chunk of a pass would be megabytes of scratch to fault in).
   std::vector<VertexWindow> windows;
+  // Per instance whose index order is not local: its whole mesh from the
+  // frame's vertex pass (RunVertexPass).
+  std::vector<MeshVertices> mesh_vertices;
   std::vector<std::vector<TileSpan>> spans;  // per worker: the binning's scratch
   std::vector<double> bin_ms;                 // per worker: binning time of a pass
   std::vector<double> vertex_ms;              // per worker: vertex-stage time of a pass
@@ -122,9 +124,15 @@ std::size_t TiledWorkspace::bytes() const {
                   m.views.capacity() * sizeof(ChunkView) +
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity();
   for (const std::vector<TileSpan>& spans : m.spans) n += spans.capacity() * sizeof(TileSpan);
-  for (const VertexWindow& w : m.windows) {
-    n += w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
-         w.screen.size() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) + w.used.capacity();
+  const auto window_bytes = [](const VertexWindow& w) {
+    return w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
+           w.screen.fx.capacity() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) +
+           w.used.capacity();
+  };
+  for (const VertexWindow& w : m.windows) n += window_bytes(w);
+  for (const MeshVertices& v : m.mesh_vertices) {
+    n += v.clip.x.capacity() * 4 * sizeof(double) + v.clip.outcode.capacity() * 4 +
+         v.records.capacity() * sizeof(ScreenRecord);
   }
   for (const ChunkState& c : m.states) {
     // Compact records in a record page are counted with the page.
@@ -149,6 +157,7 @@ struct Frame {
   std::vector<std::string> where;             // per instance, for messages
   std::vector<const scene::Mesh*> meshes;     // per instance (validated ones)
   std::vector<glm::dmat4> mvp;                // per instance
+  std::vector<const MeshVertices*> vertices;  // per instance: the vertex pass's, or null
   std::exception_ptr instance_error;          // first invalid instance, deferred
   int threads = 1;                            // workers of the frame's arena
 };
@@ -196,6 +205,72 @@ void ComposeMatrices(Frame& f) {
   }
 }
 
+// Chunks of an instance whose windows are sampled to tell whether its index
+// order is local (a shuffled mesh is non-local in nearly every chunk).
+constexpr std::size_t kSampledChunks = 8;
+// The most vertices the vertex pass holds for a frame (100 bytes each); an
+// instance beyond that gets a slot per corner in its chunks' windows.
+constexpr std::size_t kVertexPassMaxVertices = std::size_t{1} << 23;
+// Vertices per task of the vertex pass.
+constexpr std::size_t kMeshVertexBlock = 4096;
+
+// Whether the instance of chunks [first, end) takes the frame's vertex pass:
+// its sampled chunks' windows want a slot per corner, and the mesh has no
+// more vertices than its kept triangles have corners.
+bool NeedsVertexPass(const Frame& f, std::size_t first, std::size_t end) {
+  const std::vector<Chunk>& chunks = f.memory->chunks;
+  const scene::Mesh& mesh = *f.meshes[chunks[first].instance];
+  std::size_t corners = 0;
+  for (std::size_t k = first; k < end; ++k) corners += 3 * (chunks[k].end - chunks[k].begin);
+  if (mesh.num_vertices() > corners) return false;
+  const std::size_t step = std::max<std::size_t>(1, (end - first) / kSampledChunks);
+  for (std::size_t k = first; k < end; k += step) {
+    if (WindowIsPerCorner(f.context, mesh, chunks[k].begin, chunks[k].end)) return true;
+  }
+  return false;
+}
+
+// The frame's vertex pass: each instance whose index order is not local
+// has its whole mesh transformed once, in parallel, instead of three times
+// per triangle (a slot per corner); a mesh in index order keeps its chunks'
+// windows, which transform the same vertices while they are in cache.
+void RunVertexPass(Frame& f, Stats& stats) {
+  ScopedTimer timer(stats, "raster.vertex");
+  const std::vector<Chunk>& chunks = f.memory->chunks;
+  std::vector<MeshVertices>& store = f.memory->mesh_vertices;
+  f.vertices.assign(f.meshes.size(), nullptr);
+  std::vector<std::uint32_t> passed;  // instances that take the pass, in order
+  std::size_t total = 0;
+  // The records keep no 1/w: only compact records are set up from them.
+  for (std::size_t first = 0; f.context.compact && first < chunks.size();) {
+    std::size_t end = first;
+    while (end < chunks.size() && chunks[end].instance == chunks[first].instance) ++end;
+    const std::uint32_t instance = chunks[first].instance;
+    const std::size_t n = f.meshes[instance]->num_vertices();
+    if (total + n <= kVertexPassMaxVertices && NeedsVertexPass(f, first, end)) {
+      if (store.size() <= passed.size()) store.emplace_back();
+      store[passed.size()].Resize(n);
+      passed.push_back(instance);
+      total += n;
+    }
+    first = end;
+  }
+  for (std::size_t k = 0; k < passed.size(); ++k) f.vertices[passed[k]] = &store[k];
+  stats.Add("vertices.pass", static_cast<std::int64_t>(total));
+  std::vector<std::pair<std::uint32_t, std::size_t>> blocks;  // (pass index, first vertex)
+  for (std::size_t k = 0; k < passed.size(); ++k) {
+    for (std::size_t v = 0; v < f.meshes[passed[k]]->num_vertices(); v += kMeshVertexBlock) {
+      blocks.emplace_back(static_cast<std::uint32_t>(k), v);
+    }
+  }
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    const auto [k, v] = blocks[b];
+    const scene::Mesh& mesh = *f.meshes[passed[k]];
+    MeshVertexRange(f.context, mesh, f.mvp[passed[k]], v,
+                    std::min(mesh.num_vertices(), v + kMeshVertexBlock), store[k]);
+  });
+}
+
 // Sets up and bins chunks [first, first + count) into states[0, count).
 // Bins chunk k's records into its bins, with the worker's tile-span scratch.
 void BinChunk(const Frame& f, ChunkState& state, std::size_t slot) {
@@ -236,8 +311,14 @@ void SetupPass(const Frame& f, std::size_t first, std::size_t count,
     if (window) std::swap(state.batch.window, *window);
     state.batch.vertex_ms = 0.0;
     try {
-      const SetupSource source{f.meshes[c.instance], nullptr, c.begin, c.end,
-                               &f.where[c.instance], &f.mvp[c.instance]};
+      const MeshVertices* whole = f.vertices[c.instance];
+      const SetupSource source{f.meshes[c.instance],
+                               whole ? &whole->clip : nullptr,
+                               c.begin,
+                               c.end,
+                               &f.where[c.instance],
+                               &f.mvp[c.instance],
+                               whole ? whole->records.data() : nullptr};
       SetupTriangles(f.context, source, state.batch);
     } catch (...) {
       state.error = std::current_exception();
@@ -430,6 +511,7 @@ void RunFrame(Frame& f, VisibilityBuffer& out, Stats& stats) {
   StartFrame(f);
   PlanChunks(f, stats);
   ComposeMatrices(f);
+  RunVertexPass(f, stats);
   SetupCounts counts;
   try {
     RunPasses(f, out, counts, stats);

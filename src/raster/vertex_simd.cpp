@@ -181,45 +181,95 @@ hn::Vec<DI> RoundHalfAwayToInt(hn::Vec<DD> v) {
 // setup.cpp's Project per lane: scene::ClipToScreen's
 // ((x/w + 1)·0.5)·W and ((1 - y/w)·0.5)·H, SnapToFixed's llround(s·2^bits),
 // z/w and 1/w, each in that operation order.
+struct ProjectedLanes {
+  hn::Vec<DD> x, y, d, inv_w;
+  hn::Vec<DI> fx, fy;
+};
+
+// The lanes of slots [j, j + lanes) of `clip`, of which the first n exist
+// (the tail through a padded copy, w = 1 in unused lanes).
+HWY_INLINE ProjectedLanes ProjectLanes(const ProjectionParams& params,
+                                       const ClipSpaceVertices& clip, std::size_t j,
+                                       std::size_t n) {
+  const DD d;
+  const std::size_t lanes = hn::Lanes(d);
+  const auto one = hn::Set(d, 1.0);
+  const auto half = hn::Set(d, 0.5);
+  const auto scale = hn::Set(d, FixedScale(params.subpixel_bits));
+  const double* x = clip.x.data() + j;
+  const double* y = clip.y.data() + j;
+  const double* z = clip.z.data() + j;
+  const double* w = clip.w.data() + j;
+  HWY_ALIGN double in[4][kMaxLanes];
+  if (n < lanes) {
+    std::fill_n(&in[0][0], 4 * kMaxLanes, 0.0);
+    std::fill_n(in[3], lanes, 1.0);
+    std::copy_n(x, n, in[0]);
+    std::copy_n(y, n, in[1]);
+    std::copy_n(z, n, in[2]);
+    std::copy_n(w, n, in[3]);
+    x = in[0], y = in[1], z = in[2], w = in[3];
+  }
+  const auto vw = hn::LoadU(d, w);
+  ProjectedLanes p;
+  p.x = hn::Mul(hn::Mul(hn::Add(hn::Div(hn::LoadU(d, x), vw), one), half),
+                hn::Set(d, static_cast<double>(params.width)));
+  p.y = hn::Mul(hn::Mul(hn::Sub(one, hn::Div(hn::LoadU(d, y), vw)), half),
+                hn::Set(d, static_cast<double>(params.height)));
+  p.d = hn::Div(hn::LoadU(d, z), vw);
+  p.inv_w = hn::Div(one, vw);
+  p.fx = RoundHalfAwayToInt(hn::Mul(p.x, scale));
+  p.fy = RoundHalfAwayToInt(hn::Mul(p.y, scale));
+  return p;
+}
+
+// Every slot of `clip` into `screen`'s arrays, which get a vector of room
+// past the end for the last whole vector.
 void ProjectWindowSimd(const ProjectionParams& params, const ClipSpaceVertices& clip,
                        ScreenCorners& screen) {
   const DD d;
   const DI di;
   const std::size_t lanes = hn::Lanes(d);
-  const auto one = hn::Set(d, 1.0);
-  const auto half = hn::Set(d, 0.5);
-  const auto width = hn::Set(d, static_cast<double>(params.width));
-  const auto height = hn::Set(d, static_cast<double>(params.height));
-  const auto scale = hn::Set(d, FixedScale(params.subpixel_bits));
   const std::size_t count = clip.x.size();
-  // Whole vectors are stored: the arrays get a vector of room past `count`.
   screen.Resize(count + lanes);
-  HWY_ALIGN double in[4][kMaxLanes] = {};
   for (std::size_t j = 0; j < count; j += lanes) {
-    const std::size_t n = std::min(lanes, count - j);
-    const double* x = clip.x.data() + j;
-    const double* y = clip.y.data() + j;
-    const double* z = clip.z.data() + j;
-    const double* w = clip.w.data() + j;
-    if (n < lanes) {  // the tail through a padded copy (w = 1 in unused lanes)
-      std::fill_n(in[3], lanes, 1.0);
-      std::copy_n(x, n, in[0]);
-      std::copy_n(y, n, in[1]);
-      std::copy_n(z, n, in[2]);
-      std::copy_n(w, n, in[3]);
-      x = in[0], y = in[1], z = in[2], w = in[3];
-    }
-    const auto vw = hn::LoadU(d, w);
-    const auto px = hn::Mul(hn::Mul(hn::Add(hn::Div(hn::LoadU(d, x), vw), one), half), width);
-    const auto py = hn::Mul(hn::Mul(hn::Sub(one, hn::Div(hn::LoadU(d, y), vw)), half), height);
-    hn::StoreU(px, d, screen.x.data() + j);
-    hn::StoreU(py, d, screen.y.data() + j);
-    hn::StoreU(hn::Div(hn::LoadU(d, z), vw), d, screen.d.data() + j);
-    hn::StoreU(hn::Div(one, vw), d, screen.inv_w.data() + j);
-    hn::StoreU(RoundHalfAwayToInt(hn::Mul(px, scale)), di, screen.fx.data() + j);
-    hn::StoreU(RoundHalfAwayToInt(hn::Mul(py, scale)), di, screen.fy.data() + j);
+    const ProjectedLanes p = ProjectLanes(params, clip, j, std::min(lanes, count - j));
+    hn::StoreU(p.x, d, screen.x.data() + j);
+    hn::StoreU(p.y, d, screen.y.data() + j);
+    hn::StoreU(p.d, d, screen.d.data() + j);
+    hn::StoreU(p.inv_w, d, screen.inv_w.data() + j);
+    hn::StoreU(p.fx, di, screen.fx.data() + j);
+    hn::StoreU(p.fy, di, screen.fy.data() + j);
   }
   screen.Resize(count);
+}
+
+// Slots [begin, end) of `clip` into records[begin, end): lanes go through
+// the stack into the records' fields.
+void ProjectRecordsSimd(const ProjectionParams& params, const ClipSpaceVertices& clip,
+                        std::size_t begin, std::size_t end, ScreenRecord* records) {
+  const DD d;
+  const DI di;
+  const std::size_t lanes = hn::Lanes(d);
+  HWY_ALIGN double x[kMaxLanes], y[kMaxLanes], depth[kMaxLanes];
+  HWY_ALIGN std::int64_t fx[kMaxLanes], fy[kMaxLanes];
+  for (std::size_t j = begin; j < end; j += lanes) {
+    const std::size_t n = std::min(lanes, end - j);
+    const ProjectedLanes p = ProjectLanes(params, clip, j, n);
+    hn::Store(p.x, d, x);
+    hn::Store(p.y, d, y);
+    hn::Store(p.d, d, depth);
+    hn::Store(p.fx, di, fx);
+    hn::Store(p.fy, di, fy);
+    for (std::size_t l = 0; l < n; ++l) {
+      ScreenRecord& r = records[j + l];
+      r.x = x[l], r.y = y[l], r.d = depth[l];
+      // Read only where the vertex needs no clipping, inside the guard
+      // band, where the snapped position fits int32.
+      r.fx = static_cast<std::int32_t>(fx[l]);
+      r.fy = static_cast<std::int32_t>(fy[l]);
+    }
+  }
 }
 
 std::int64_t VertexCompiledTarget() { return HWY_TARGET; }
@@ -234,6 +284,7 @@ namespace tessera::raster::detail {
 HWY_EXPORT(TransformSpanSimd);
 HWY_EXPORT(TransformListSimd);
 HWY_EXPORT(ProjectWindowSimd);
+HWY_EXPORT(ProjectRecordsSimd);
 HWY_EXPORT(VertexCompiledTarget);
 
 namespace {
@@ -277,6 +328,13 @@ void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
                          const ClipSpaceVertices& clip, ScreenCorners& screen) {
   const auto run = HWY_DISPATCH_TABLE(ProjectWindowSimd)[VertexTableIndex(target)];
   run(params, clip, screen);
+}
+
+void ProjectVertexRecordsSimd(std::int64_t target, const ProjectionParams& params,
+                              const ClipSpaceVertices& clip, std::size_t begin, std::size_t end,
+                              ScreenRecord* records) {
+  const auto run = HWY_DISPATCH_TABLE(ProjectRecordsSimd)[VertexTableIndex(target)];
+  run(params, clip, begin, end, records);
 }
 
 }  // namespace tessera::raster::detail

@@ -3,16 +3,18 @@
 // triangle counters for every thread count, tile size, depth format,
 // sub-pixel precision, cull set, front face and sample pattern, on random
 // soups and on the canonical scenes; and the same errors for bad input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <bit>
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <numeric>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "raster/raster.h"
 #include "raster/test_oracle.h"
@@ -177,6 +179,44 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
   }
   EXPECT_FALSE(ParseIsa("mmx").has_value());
   EXPECT_FALSE(ParseIsa("AVX3").has_value());
+}
+
+// A soup whose vertex ids are permuted: no chunk's index window is local,
+// so under the fast contract the frame's vertex pass transforms the mesh
+// once (vertices.pass), and the frame must still be the reference's.
+TEST(RasterTiled, VertexPassMatchesReference) {
+  scene::Scene s = RandomSoup(31, 9000, 0.6, 150, 90);
+  scene::Mesh& mesh = s.meshes[0];
+  std::vector<std::uint32_t> perm(mesh.num_vertices());
+  std::iota(perm.begin(), perm.end(), 0u);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(5));
+  scene::Mesh moved = mesh;
+  for (std::size_t v = 0; v < perm.size(); ++v) {
+    moved.x[perm[v]] = mesh.x[v];
+    moved.y[perm[v]] = mesh.y[v];
+    moved.z[perm[v]] = mesh.z[v];
+  }
+  for (std::uint32_t& i : moved.indices) i = perm[i];
+  mesh = moved;
+  for (int threads : {1, 2, 3}) {
+    for (int tile : {16, 64}) {
+      SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile));
+      RenderOptions options;
+      options.threads = threads;
+      options.tile_px = tile;
+      options.cull = kCullFrustum | kCullBackface;
+      const Stats fast = ExpectTiledMatches(s, options, SamplePattern::Center());
+      EXPECT_EQ(fast.counts.at("vertices.pass"), static_cast<std::int64_t>(mesh.num_vertices()));
+      options.precision = Precision::kExact;
+      const Stats exact = ExpectTiledMatches(s, options, SamplePattern::Center());
+      EXPECT_EQ(exact.counts.at("vertices.pass"), 0);
+    }
+  }
+  // In index order, the chunks' windows serve instead.
+  RenderOptions options;
+  const Stats ordered =
+      ExpectTiledMatches(RandomSoup(31, 9000, 0.6, 150, 90), options, SamplePattern::Center());
+  EXPECT_EQ(ordered.counts.at("vertices.pass"), 0);
 }
 
 TEST(RasterTiled, ManyPassesKeepSubmissionOrder) {

@@ -1,8 +1,9 @@
-// Setup's vertex window (detail/setup.h VertexWindow) against the whole-mesh
-// vertex stage it replaces: for meshes in index order, shuffled index
-// buffers (one slot per corner), shared vertices and triangles crossing the
-// near plane and the guard band, every set-up triangle and every counter
-// must be the same bits, and bad input must give the same error.
+// Setup's vertex window (detail/setup.h VertexWindow) and the frame's vertex
+// pass (MeshVertices) against the whole-mesh vertex stage: for meshes in
+// index order, shuffled index buffers (one slot per corner), shared
+// vertices and triangles crossing the near plane and the guard band, every
+// set-up triangle and every counter must be the same bits, and bad input
+// must give the same error.
 #include <algorithm>
 #include <bit>
 #include <cstring>
@@ -91,15 +92,16 @@ struct SetupRun {
   bool per_corner_seen = false;
 };
 
-// Sets up `mesh` in batches of `batch_size`, with the whole-mesh vertices or
-// (null) with the window.
-SetupRun SetupAll(const detail::SetupContext& context, const scene::Mesh& mesh, const glm::dmat4& mvp,
-             const detail::ClipSpaceVertices* whole, std::size_t batch_size) {
+// Sets up `mesh` in batches of `batch_size`, with the whole-mesh vertices
+// (and the vertex pass's records, if any) or (null) with the window.
+SetupRun SetupAll(const detail::SetupContext& context, const scene::Mesh& mesh,
+                  const glm::dmat4& mvp, const detail::ClipSpaceVertices* whole,
+                  std::size_t batch_size, const detail::ScreenRecord* records = nullptr) {
   SetupRun run;
   const std::string where = "grid";
   for (std::size_t b = 0; b < mesh.num_triangles(); b += batch_size) {
     const std::size_t e = std::min(mesh.num_triangles(), b + batch_size);
-    detail::SetupTriangles(context, {&mesh, whole, b, e, &where, &mvp}, run.batch);
+    detail::SetupTriangles(context, {&mesh, whole, b, e, &where, &mvp, records}, run.batch);
     run.per_corner_seen |= !whole && run.batch.window.per_corner;
   }
   return run;
@@ -187,6 +189,108 @@ TEST(RasterSetup, WindowReportsBadVerticesLikeTheWholeMeshStage) {
       window_context.target = target;
       EXPECT_EQ(ErrorOf([&] { SetupAll(window_context, bad, mvp, nullptr, 4096); }), expected);
       EXPECT_EQ(ErrorOf([&] { SetupAll(window_context, bad, mvp, nullptr, 7); }), expected);
+    }
+  }
+}
+
+// The frame's vertex pass over `mesh` in ranges of `range` vertices (the
+// last one short), as the tiled engine runs it.
+detail::MeshVertices VertexPass(const detail::SetupContext& context, const scene::Mesh& mesh,
+                                const glm::dmat4& mvp, std::size_t range) {
+  detail::MeshVertices v;
+  v.Resize(mesh.num_vertices());
+  for (std::size_t b = 0; b < mesh.num_vertices(); b += range) {
+    detail::MeshVertexRange(context, mesh, mvp, b, std::min(mesh.num_vertices(), b + range), v);
+  }
+  return v;
+}
+
+void ExpectSameCompactRecords(const detail::SetupBatch& a, const detail::SetupBatch& b) {
+  ASSERT_EQ(a.small.size(), b.small.size());
+  for (std::size_t i = 0; i < a.small.size(); ++i) {
+    EXPECT_TRUE(SameBits(&a.small[i], &b.small[i], sizeof(a.small[i]))) << "record " << i;
+  }
+  ASSERT_EQ(a.compact.size(), b.compact.size());
+  for (std::size_t i = 0; i < a.compact.size(); ++i) {
+    const detail::CompactTriangle& ca = a.compact[i];
+    const detail::CompactTriangle& cb = b.compact[i];
+    // Field by field: the record's tail is padding.
+    EXPECT_TRUE(SameBits(ca.x, cb.x, sizeof(ca.x)) && SameBits(ca.y, cb.y, sizeof(ca.y)));
+    EXPECT_TRUE(ca.prim == cb.prim && ca.full == cb.full);
+    EXPECT_TRUE(SameBits(&ca.z0, &cb.z0, 4 * sizeof(float)));
+    EXPECT_TRUE(ca.px_min == cb.px_min && ca.px_max == cb.px_max && ca.py_min == cb.py_min &&
+                ca.py_max == cb.py_max);
+  }
+  ASSERT_EQ(a.triangles.size(), b.triangles.size());
+  for (std::size_t t = 0; t < a.triangles.size(); ++t) {
+    ExpectSameTriangle(a.triangles[t], b.triangles[t]);
+  }
+  const detail::SetupCounts& ca = a.counts;
+  const detail::SetupCounts& cb = b.counts;
+  EXPECT_TRUE(ca.frustum == cb.frustum && ca.backface == cb.backface &&
+              ca.zero_area == cb.zero_area && ca.small == cb.small &&
+              ca.rasterized == cb.rasterized && ca.clipped == cb.clipped);
+}
+
+// The vertex pass keeps no 1/w, so it serves compact records only: those,
+// with every counter, must equal what the batches' windows give, for every
+// target, in order and shuffled, with clipping and both facings.
+TEST(RasterSetup, VertexPassMatchesWindow) {
+  for (const bool shuffle : {false, true}) {
+    for (const int bits : {4, 16}) {
+      scene::Scene s = testing::MakeScene(160, 90, Camera90());
+      const scene::Mesh mesh = GridMesh(11 + bits, 40, shuffle);
+      testing::AddInstance(s, mesh, glm::dmat4(1.0));
+      RenderOptions options;
+      options.subpixel_bits = bits;
+      options.cull = kCullFrustum | kCullBackface;
+      detail::SetupContext context = detail::MakeSetupContext(s, options, SamplePattern::Center());
+      context.compact = true;
+      const glm::dmat4 mvp = detail::ViewProjection(s, options) * s.instances[0].model;
+      std::vector<std::int64_t> targets = detail::AvailableTargets();
+      targets.push_back(0);
+      for (const std::int64_t target : targets) {
+        SCOPED_TRACE("target " + std::to_string(target) + (shuffle ? " shuffled" : ""));
+        context.target = target;
+        // Ranges of 997 vertices: every range but the first starts
+        // mid-vector on every target, and the last is short.
+        const detail::MeshVertices pass = VertexPass(context, s.meshes[0], mvp, 997);
+        for (const std::size_t batch_size : {std::size_t{97}, std::size_t{4096}}) {
+          const SetupRun a =
+              SetupAll(context, s.meshes[0], mvp, &pass.clip, batch_size, pass.records.data());
+          const SetupRun b = SetupAll(context, s.meshes[0], mvp, nullptr, batch_size);
+          ExpectSameCompactRecords(a.batch, b.batch);
+          EXPECT_GT(a.batch.counts.clipped, 0);
+          EXPECT_GT(a.batch.counts.backface, 0);
+          EXPECT_GT(a.batch.small.size(), 0u);
+        }
+      }
+    }
+  }
+}
+
+TEST(RasterSetup, VertexPassReportsBadVerticesLikeTheWindow) {
+  scene::Scene s = testing::MakeScene(64, 36, Camera90());
+  const scene::Mesh mesh = GridMesh(5, 8, true);
+  testing::AddInstance(s, mesh, glm::dmat4(1.0));
+  RenderOptions options;
+  detail::SetupContext context = detail::MakeSetupContext(s, options, SamplePattern::Center());
+  context.compact = true;
+  const glm::dmat4 mvp = detail::ViewProjection(s, options) * s.instances[0].model;
+  for (int variant = 0; variant < 2; ++variant) {
+    scene::Mesh bad = mesh;
+    if (variant == 0) bad.indices[3 * 40 + 2] = static_cast<std::uint32_t>(bad.x.size());
+    if (variant == 1) bad.z[bad.indices[3 * 45 + 1]] = std::numeric_limits<float>::infinity();
+    std::vector<std::int64_t> targets = detail::AvailableTargets();
+    targets.push_back(0);
+    for (const std::int64_t target : targets) {
+      context.target = target;
+      const std::string expected = ErrorOf([&] { SetupAll(context, bad, mvp, nullptr, 4096); });
+      EXPECT_NE(expected, "no error");
+      const detail::MeshVertices pass = VertexPass(context, bad, mvp, 4096);
+      EXPECT_EQ(
+          ErrorOf([&] { SetupAll(context, bad, mvp, &pass.clip, 4096, pass.records.data()); }),
+          expected);
     }
   }
 }

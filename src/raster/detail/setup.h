@@ -308,6 +308,60 @@ struct ScreenCorners {
   }
 };
 
+/// One vertex of the frame's vertex pass (MeshVertices): its unsnapped
+/// and snapped screen position and window depth in 32 bytes, half a cache
+/// line. AoS because setup reaches a whole-mesh array in index order, at
+/// random when the mesh's vertex order does not follow its triangles: a
+/// corner then costs one cache miss where SoA arrays cost one per field
+/// (docs/performance.md). The snapped position fits int32 wherever it is
+/// read (inside the guard band, fixed.h); 1/w is not kept, since only
+/// compact records, which have none, are set up from these.
+struct alignas(32) ScreenRecord {
+  double x = 0.0, y = 0.0, d = 0.0;
+  std::int32_t fx = 0, fy = 0;
+};
+static_assert(sizeof(ScreenRecord) == 32, "two vertices of the vertex pass share a cache line");
+/// log2 of a ScreenRecord's size in 8-byte units.
+inline constexpr int kScreenRecordShift = 2;
+static_assert((8 << kScreenRecordShift) == sizeof(ScreenRecord));
+
+/// Where setup gathers slot j's screen position: field[j << shift], from a
+/// window's SoA arrays (shift 0) or the vertex pass's records (shift 2:
+/// four 8-byte units per record). Records keep the snapped position as
+/// one 8-byte unit (fxy: x in its low half, y in its high half) and no
+/// 1/w, which then reads as 0.
+struct CornerArrays {
+  const std::int64_t *fx = nullptr, *fy = nullptr, *fxy = nullptr;
+  const double *x = nullptr, *y = nullptr, *d = nullptr, *inv_w = nullptr;
+  int shift = 0;
+
+  CornerArrays() = default;
+  CornerArrays(const ScreenCorners& s)  // NOLINT: a window's arrays convert implicitly
+      : fx(s.fx.data()),
+        fy(s.fy.data()),
+        x(s.x.data()),
+        y(s.y.data()),
+        d(s.d.data()),
+        inv_w(s.inv_w.data()) {}
+  explicit CornerArrays(const ScreenRecord* r)
+      : fxy(reinterpret_cast<const std::int64_t*>(&r->fx)),
+        x(&r->x),
+        y(&r->y),
+        d(&r->d),
+        shift(kScreenRecordShift) {}
+  ScreenPosition At(std::size_t j) const {
+    const std::size_t i = j << shift;
+    FixedPoint fixed;
+    if (fxy) {
+      const ScreenRecord& r = reinterpret_cast<const ScreenRecord*>(x)[j];
+      fixed = {r.fx, r.fy};
+    } else {
+      fixed = {fx[i], fy[i]};
+    }
+    return ScreenPosition{fixed, x[i], y[i], d[i], inv_w ? inv_w[i] : 0.0};
+  }
+};
+
 /// The vertices one batch uses, transformed by setup itself (scratch reused
 /// from batch to batch). A mesh in index order (grids, UV spheres, soups)
 /// references a narrow index window per batch: slot = index - base, and
@@ -329,6 +383,30 @@ struct VertexWindow {
 /// slot per corner: the window's scratch (and its used-mask pass) then stay
 /// within 2x the per-corner arrays.
 inline constexpr std::size_t kWindowSlotsPerCorner = 2;
+
+/// Whether setup would give triangles [begin, end) of `mesh` a slot per
+/// corner (their index window is wider than kWindowSlotsPerCorner slots per
+/// corner): a mesh whose index order is not local, which the frame's vertex
+/// pass then transforms once instead (MeshVertices).
+bool WindowIsPerCorner(const SetupContext& context, const scene::Mesh& mesh, std::size_t begin,
+                       std::size_t end);
+
+/// The frame's vertex pass over one instance: every vertex of the mesh
+/// transformed (slot = vertex) and, where it needs no clipping, projected
+/// exactly as a batch's window does it, so setup reads the same bits from
+/// either. Resize sizes it; MeshVertexRange fills vertices [begin, end),
+/// ranges in parallel.
+struct MeshVertices {
+  ClipSpaceVertices clip;
+  std::vector<ScreenRecord> records;
+
+  void Resize(std::size_t n) {
+    ResizeClipSpaceVertices(n, clip);
+    records.resize(n);
+  }
+};
+void MeshVertexRange(const SetupContext& context, const scene::Mesh& mesh, const glm::dmat4& mvp,
+                     std::size_t begin, std::size_t end, MeshVertices& out);
 
 /// Output of setting up a batch of triangles, with reusable scratch storage.
 /// The allocator of a batch's compact records: its first buffer may be a
@@ -381,16 +459,19 @@ struct SetupBatch {
 };
 
 /// Where a batch comes from: triangles [begin, end) of `mesh`. Either the
-/// vertex stage already transformed the whole mesh into `vertices`, or
-/// `vertices` is null and setup transforms the vertices the batch uses with
-/// `mvp` (the instance's projection · view · model) into the batch's window.
-/// `where` names the scene and instance for error messages.
+/// whole mesh is already transformed into `vertices` (slot = vertex), and
+/// with `records` projected too by the frame's vertex pass (MeshVertices;
+/// null: setup projects per corner), or `vertices` is null and setup
+/// transforms the vertices the batch uses with `mvp` (the instance's
+/// projection · view · model) into the batch's window. `where` names the
+/// scene and instance for error messages.
 struct SetupSource {
   const scene::Mesh* mesh = nullptr;
   const ClipSpaceVertices* vertices = nullptr;
   std::size_t begin = 0, end = 0;
   const std::string* where = nullptr;
   const glm::dmat4* mvp = nullptr;
+  const ScreenRecord* records = nullptr;
 };
 
 /// Triangles that need no clipping (their corners' screen positions are
@@ -413,7 +494,7 @@ struct TrianglePacket {
 /// exactly the fates that the scalar path (SetupUnclipped per triangle)
 /// would. Lanes whose unsnapped positions give no depth plane take
 /// SetupUnclipped. Leaves the packet empty.
-using PacketSetup = void (*)(const SetupContext& context, const ScreenCorners& screen,
+using PacketSetup = void (*)(const SetupContext& context, const CornerArrays& screen,
                              TrianglePacket& packet, SetupBatch& batch);
 
 /// The packet setup compiled for a Highway target bit (one AvailableTargets
@@ -421,14 +502,14 @@ using PacketSetup = void (*)(const SetupContext& context, const ScreenCorners& s
 PacketSetup PacketSetupFor(std::int64_t target);
 
 /// Where SetupTriangles' loop reads a batch's corners: the mesh's index
-/// buffer, and per slot of the batch's vertex window its outcode and cached
-/// screen position; slot = index - base, or 3 · (t - begin) + k with a slot
-/// per corner.
+/// buffer, and per slot of the batch's vertex window its outcode
+/// and cached screen position; slot =
+/// index - base, or 3 · (t - begin) + k with a slot per corner.
 struct PacketSource {
   const std::uint32_t* indices = nullptr;
   std::size_t num_vertices = 0;
   const std::uint32_t* outcode = nullptr;
-  const ScreenCorners* screen = nullptr;
+  CornerArrays screen;
   std::size_t base = 0, begin = 0;
   bool per_corner = false;
 };
@@ -455,7 +536,7 @@ void IndexRange(std::int64_t target, const std::uint32_t* ids, std::size_t n,
 /// The scalar setup of one triangle that needs no clipping, from its
 /// corners' cached screen positions: appends its record (if it reaches the
 /// sample loop) to batch.triangles and counts its fate.
-void SetupUnclipped(const SetupContext& context, const ScreenCorners& screen,
+void SetupUnclipped(const SetupContext& context, const CornerArrays& screen,
                     const std::array<std::uint32_t, 3>& slot, std::uint32_t prim,
                     SetupBatch& batch);
 

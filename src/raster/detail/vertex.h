@@ -17,6 +17,7 @@
 namespace tessera::raster::detail {
 
 struct ScreenCorners;  // setup.h
+struct ScreenRecord;   // setup.h
 
 /// Outcode bits, one per plane of FramePlanes in the same order, plus a bit
 /// for a vertex whose clip position is not finite.
@@ -137,5 +138,12 @@ struct ProjectionParams {
 /// (finite, inside near/far and the guard band), unspecified elsewhere.
 void ProjectVerticesSimd(std::int64_t target, const ProjectionParams& params,
                          const ClipSpaceVertices& clip, ScreenCorners& screen);
+
+/// ProjectVerticesSimd's bits for slots [begin, end) of `clip` into
+/// records[begin, end), each with its slot's outcode (the frame's vertex
+/// pass, setup.h MeshVertices); disjoint ranges may run in parallel.
+void ProjectVertexRecordsSimd(std::int64_t target, const ProjectionParams& params,
+                              const ClipSpaceVertices& clip, std::size_t begin, std::size_t end,
+                              ScreenRecord* records);
 
 }  // namespace tessera::raster::detail
