@@ -86,7 +86,12 @@ struct LayerJob {
   detail::Cull cull;
   bool needs_filter;
   DepthFormat format;
+  const scene::Scene* source;  ///< the scene, for its meshes' corners
 };
+
+const scene::Mesh& MeshOf(const scene::Scene& scene, std::uint32_t instance) {
+  return scene.meshes[scene.instances[instance].mesh];
+}
 
 // A band's share of the output: per-sample counts and the entries in order.
 struct Band {
@@ -95,22 +100,39 @@ struct Band {
   std::int64_t truncated = 0;
 };
 
-// Two hits of one mesh this close in t are one crossing of its surface: a
-// ray through a shared edge or vertex meets every triangle there, at t equal
-// up to the float error of each hit (a few 2^-24 of the vertex distance,
-// <= 2.6·t after splitting: docs/verification.md), and the rasterizer's
-// fill rule gives such a sample to exactly one of them. 2^-18·t is above
-// that error and far below the gap between two real crossings of a surface
-// except within a hair of its silhouette, where either answer is an edge.
+// Two hits of one mesh this close in t, on triangles that share a corner,
+// are one crossing of its surface: a ray through a shared edge or vertex
+// meets every triangle there, at t equal up to the float error of each hit
+// (a few 2^-24 of the vertex distance, <= 2.6·t after splitting:
+// docs/verification.md), and the rasterizer's fill rule gives such a sample
+// to exactly one of them. 2^-18·t is above that error and far below the gap
+// between two real crossings of a surface except within a hair of its
+// silhouette, where either answer is an edge. Triangles that share no
+// corner are two surfaces however close (the folds of a scan, triangles of
+// a soup that cross): both are layers.
 constexpr float kSameCrossing = 1.0f / (1 << 18);
+
+// Whether triangles a and b of a mesh share a corner: an index, or a
+// position (a mesh may repeat a vertex, e.g. to split its normals). The
+// mesh's own triangles, since the truth may have split them into pieces.
+bool ShareCorner(const scene::Mesh& m, std::uint32_t a, std::uint32_t b) {
+  for (int k = 0; k < 3; ++k) {
+    const std::uint32_t i = m.indices[3 * std::size_t{a} + k];
+    for (int l = 0; l < 3; ++l) {
+      const std::uint32_t j = m.indices[3 * std::size_t{b} + l];
+      if (i == j || (m.x[i] == m.x[j] && m.y[i] == m.y[j] && m.z[i] == m.z[j])) return true;
+    }
+  }
+  return false;
+}
 
 // Sorts one ray's records front to back (ties by mesh, then primitive: the
 // order Embree found them in depends on the BVH), keeps one record per
 // crossing of a surface (spatial splits of the high-quality build may also
 // report a primitive twice) and cuts the list after its first opaque
 // surface. Returns the number kept.
-std::uint32_t KeepLayers(std::vector<Record>& records, const std::vector<std::uint8_t>& opaque,
-                         Band& band) {
+std::uint32_t KeepLayers(std::vector<Record>& records, const LayerJob& job, Band& band) {
+  const std::vector<std::uint8_t>& opaque = *job.opaque;
   std::sort(records.begin(), records.end(), [](const Record& a, const Record& b) {
     return std::tie(a.t, a.mesh, a.prim) < std::tie(b.t, b.mesh, b.prim);
   });
@@ -119,7 +141,9 @@ std::uint32_t KeepLayers(std::vector<Record>& records, const std::vector<std::ui
     const bool repeat = std::any_of(
         band.entries.begin() + static_cast<std::ptrdiff_t>(start), band.entries.end(),
         [&](const Record& e) {
-          return e.mesh == r.mesh && (e.prim == r.prim || r.t - e.t <= kSameCrossing * r.t);
+          return e.mesh == r.mesh &&
+                 (e.prim == r.prim || (r.t - e.t <= kSameCrossing * r.t &&
+                                       ShareCorner(MeshOf(*job.source, r.mesh), e.prim, r.prim)));
         });
     if (repeat) continue;
     if (band.entries.size() - start == static_cast<std::size_t>(LayerBuffer::kMaxLayers)) {
@@ -160,7 +184,7 @@ void TraceBand(const LayerJob& job, int y0, int y1, int width, Band& band) {
         ray.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         records.clear();
         rtcIntersect1(job.scene, &context.filter.base, &ray);
-        band.counts.push_back(KeepLayers(records, *job.opaque, band));
+        band.counts.push_back(KeepLayers(records, job, band));
       }
     }
   }
@@ -208,10 +232,10 @@ void Tracer::TraceLayers(const SamplePattern& pattern, bool cull_backfaces, Laye
   }
   const detail::Cull cull = impl_->CullRule(cull_backfaces);
   const bool needs_filter = impl_->NeedsFilter(cull);
-  const LayerJob job{impl_->rtc_scene.get(), &impl_->frame, scene.camera.near,
-                     scene.camera.far,       &pattern,      &impl_->pieces,
-                     impl_->views.data(),    &opaque,       cull,
-                     needs_filter,           out.depth_format};
+  const LayerJob job{impl_->rtc_scene.get(), &impl_->frame,    scene.camera.near,
+                     scene.camera.far,       &pattern,         &impl_->pieces,
+                     impl_->views.data(),    &opaque,          cull,
+                     needs_filter,           out.depth_format, &scene};
   std::vector<Band> bands(static_cast<std::size_t>((scene.height + kBandRows - 1) / kBandRows));
   impl_->arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, bands.size()),
