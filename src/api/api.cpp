@@ -180,7 +180,8 @@ nlohmann::json OptionsJson(const RenderOptions& options) {
           {"samples", options.samples},
           {"depth_test", options.depth_test},
           {"hierarchical_depth", options.hierarchical_depth},
-          {"abuffer_budget", options.abuffer_budget}};
+          {"abuffer_budget", options.abuffer_budget},
+          {"abuffer_order", ToString(options.abuffer_order)}};
 }
 
 namespace {

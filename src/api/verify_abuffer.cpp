@@ -67,19 +67,18 @@ VisibilityBuffer FrontFragment(const FragmentBuffer& b) {
   VisibilityBuffer v;
   v.Reset(b.width, b.height, b.pattern, b.depth_format);
   const int count = b.pattern.count();
+  std::vector<std::uint32_t> order;
   for (std::size_t p = 0; p < b.num_pixels(); ++p) {
     for (int s = 0; s < count; ++s) {
-      for (std::uint32_t j = b.first[p]; j < b.first[p + 1]; ++j) {
-        const Fragment& f = b.fragments[j];
-        if ((f.coverage >> s & 1u) == 0) continue;
-        const std::size_t i = p * count + s;
-        v.depth[i] = f.depth;
-        v.mesh_id[i] = f.mesh_id;
-        v.prim_id[i] = f.prim_id;
-        v.b1[i] = f.b1;
-        v.b2[i] = f.b2;
-        break;
-      }
+      b.SampleOrder(p, s, order);
+      if (order.empty()) continue;
+      const Fragment& f = b.fragments[order.front()];
+      const std::size_t i = p * count + s;
+      v.depth[i] = f.depth;
+      v.mesh_id[i] = f.mesh_id;
+      v.prim_id[i] = f.prim_id;
+      v.b1[i] = f.b1;
+      v.b2[i] = f.b2;
     }
   }
   return v;

@@ -35,13 +35,15 @@ struct CommonArgs {
   std::string shading;  ///< empty: the scene file's "shading", else flat
   bool quiet = false;
   // Unset: the scene file's "method", "precision", "samples",
-  // "abuffer_budget", else zbuffer and RenderOptions' defaults.
+  // "abuffer_budget", "abuffer_order", else zbuffer and RenderOptions'
+  // defaults.
   std::optional<std::string> method;
   std::optional<std::string> precision;
   std::optional<int> samples;
   bool no_depth_test = false;
   bool no_hiz = false;
   std::optional<int> abuffer_budget;
+  std::optional<std::string> abuffer_order;
 };
 
 struct RenderArgs {

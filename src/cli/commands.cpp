@@ -103,6 +103,13 @@ RenderOptions ParseOptions(const CommonArgs& a, const scene::Scene* s) {
   } else if (s != nullptr && s->abuffer_budget) {
     o.abuffer_budget = *s->abuffer_budget;
   }
+  if (a.abuffer_order) {
+    const auto order = ParseABufferOrder(*a.abuffer_order);
+    if (!order) Fail("--abuffer-order", "'" + *a.abuffer_order + "' is not exact or zmin");
+    o.abuffer_order = *order;
+  } else if (s != nullptr && s->abuffer_order) {
+    o.abuffer_order = *s->abuffer_order;
+  }
   return o;
 }
 

@@ -57,6 +57,11 @@ void AddCommonOptions(CLI::App& cmd, CommonArgs& a) {
                  "A-buffer fragment pool per tile, in fragments per pixel (default: the "
                  "scene file's \"abuffer_budget\", else " +
                      std::to_string(tessera::kDefaultABufferBudget) + ")");
+  cmd.add_option("--abuffer-order", a.abuffer_order,
+                 "Order in which an A-buffer sample composites its surfaces: exact (each "
+                 "sample's own depth order where surfaces cross in a pixel) or zmin (one depth "
+                 "per fragment, Carpenter's) (default: the scene file's \"abuffer_order\", "
+                 "else exact)");
   cmd.add_flag("-q,--quiet", a.quiet, "Print only errors");
 }
 

@@ -177,6 +177,7 @@ SurfaceLists ListsOfFragments(const FragmentBuffer& b) {
     Fail(kWhere, "the fragment buffer (" + SizeText(b.width, b.height, count) + ", " +
                      std::to_string(b.fragments.size()) + " fragments) is malformed");
   }
+  if (const std::string problem = b.CrossingProblem(); !problem.empty()) Fail(kWhere, problem);
   SurfaceLists l;
   l.width = b.width;
   l.height = b.height;
@@ -185,12 +186,12 @@ SurfaceLists ListsOfFragments(const FragmentBuffer& b) {
   l.approximated = b.approximated;
   l.first.reserve(pixels * count + 1);
   l.first.push_back(0);
+  std::vector<std::uint32_t> order;
   for (std::size_t p = 0; p < pixels; ++p) {
     for (int s = 0; s < count; ++s) {
-      const std::uint64_t bit = std::uint64_t{1} << s;
-      for (std::uint32_t j = b.first[p]; j < b.first[p + 1]; ++j) {
+      b.SampleOrder(p, s, order);
+      for (const std::uint32_t j : order) {
         const Fragment& f = b.fragments[j];
-        if ((f.coverage & bit) == 0) continue;
         l.mesh_id.push_back(f.mesh_id);
         l.prim_id.push_back(f.prim_id);
         if (f.alpha >= 1.0f) break;

@@ -107,6 +107,71 @@ std::optional<Isa> ParseIsa(std::string_view text) {
   return std::nullopt;
 }
 
+std::string_view ToString(ABufferOrder order) {
+  return order == ABufferOrder::kExact ? "exact" : "zmin";
+}
+
+std::optional<ABufferOrder> ParseABufferOrder(std::string_view text) {
+  if (text == "exact") return ABufferOrder::kExact;
+  if (text == "zmin") return ABufferOrder::kZmin;
+  return std::nullopt;
+}
+
+std::ptrdiff_t FragmentBuffer::CrossingIndex(std::size_t p) const {
+  const auto it = std::lower_bound(crossing_pixels.begin(), crossing_pixels.end(), p);
+  if (it == crossing_pixels.end() || *it != p) return -1;
+  return it - crossing_pixels.begin();
+}
+
+void FragmentBuffer::SampleOrder(std::size_t p, int s, std::vector<std::uint32_t>& out) const {
+  out.clear();
+  const std::uint64_t bit = std::uint64_t{1} << s;
+  for (std::uint32_t j = first[p]; j < first[p + 1]; ++j) {
+    if (fragments[j].coverage & bit) out.push_back(j);
+  }
+  const std::ptrdiff_t k = CrossingIndex(p);
+  if (k < 0 || out.size() < 2) return;
+  const float* depth = crossing_depth.data() + crossing_first[static_cast<std::size_t>(k)];
+  const std::size_t samples = pattern.offsets.size();
+  const auto at = [&](std::uint32_t j) { return depth[(j - first[p]) * samples + s]; };
+  // Ties by ids, as the list's own order; a strict weak order, since the
+  // A-buffer never marks a pixel crossing where a depth is NaN.
+  std::stable_sort(out.begin(), out.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const float da = at(a), db = at(b);
+    if (DepthCloser(depth_format, da, db)) return true;
+    if (DepthCloser(depth_format, db, da)) return false;
+    const Fragment& fa = fragments[a];
+    const Fragment& fb = fragments[b];
+    if (fa.mesh_id != fb.mesh_id) return fa.mesh_id < fb.mesh_id;
+    return fa.prim_id < fb.prim_id;
+  });
+}
+
+std::string FragmentBuffer::CrossingProblem() const {
+  if (crossing_pixels.empty() && crossing_first.size() <= 1 && crossing_depth.empty()) return {};
+  const std::size_t n = crossing_pixels.size();
+  if (crossing_first.size() != n + 1 || crossing_first.front() != 0 ||
+      crossing_first.back() != crossing_depth.size()) {
+    return "the per-sample depths of " + std::to_string(n) +
+           " crossing pixels are not indexed by " + std::to_string(crossing_first.size()) +
+           " offsets";
+  }
+  const std::size_t samples = pattern.offsets.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t p = crossing_pixels[k];
+    if (p >= num_pixels() || (k > 0 && p <= crossing_pixels[k - 1])) {
+      return "crossing pixel " + std::to_string(p) + " is out of order or range";
+    }
+    if (crossing_first[k + 1] - crossing_first[k] != (first[p + 1] - first[p]) * samples) {
+      return "crossing pixel " + std::to_string(p) + " has not one depth per fragment and sample";
+    }
+  }
+  for (const float d : crossing_depth) {
+    if (std::isnan(d)) return "a crossing pixel's per-sample depth is NaN";
+  }
+  return {};
+}
+
 std::string_view ToString(Precision precision) {
   return precision == Precision::kFast ? "fast" : "exact";
 }

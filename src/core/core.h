@@ -188,6 +188,16 @@ struct Fragment {
 /// fragments are fragments[first[p] .. first[p + 1]), front to back (by
 /// depth, ties by mesh id, then primitive id). approximated[p] is 1 when the
 /// pixel's list overflowed its budget and deeper fragments were merged.
+///
+/// A sample composites the fragments that cover it in list order, except in
+/// a crossing pixel: one where two fragments covering a common sample have
+/// overlapping depth intervals [depth_far, depth], so that the list's order
+/// need not be the sample's. Those pixels (ascending in crossing_pixels;
+/// none under ABufferOrder::kZmin) keep every fragment's depth at every
+/// sample, crossing_depth[crossing_first[k] + j·samples + s] for fragment j
+/// of the list of pixel crossing_pixels[k] (a value of no meaning where j
+/// does not cover s), and a sample composites its fragments in its own
+/// depth order, ties by mesh id, then primitive id (SampleOrder).
 struct FragmentBuffer {
   int width = 0;
   int height = 0;
@@ -196,8 +206,23 @@ struct FragmentBuffer {
   std::vector<std::uint32_t> first;  ///< width × height + 1 offsets
   std::vector<Fragment> fragments;
   std::vector<std::uint8_t> approximated;  ///< per pixel
+  std::vector<std::uint32_t> crossing_pixels;
+  std::vector<std::uint32_t> crossing_first;  ///< crossing_pixels.size() + 1 offsets, or empty
+  std::vector<float> crossing_depth;
 
   std::size_t num_pixels() const { return static_cast<std::size_t>(width) * height; }
+  /// The index k of pixel p in crossing_pixels, or -1 if p is not crossing.
+  std::ptrdiff_t CrossingIndex(std::size_t p) const;
+  /// Appends to `out` (cleared first) the indices into `fragments` of the
+  /// fragments covering sample s of pixel p, in the order the sample
+  /// composites them: every one that covers it (a consumer stops at the
+  /// first opaque one).
+  void SampleOrder(std::size_t p, int s, std::vector<std::uint32_t>& out) const;
+  /// What is wrong with the crossing pixels' arrays (empty: nothing), for
+  /// a buffer whose first and fragments are well formed: the pixels
+  /// ascending and in range, one depth per fragment and sample of each, no
+  /// NaN among them.
+  std::string CrossingProblem() const;
   std::size_t PixelIndex(int x, int y) const { return static_cast<std::size_t>(y) * width + x; }
   /// The mask with every pattern sample set.
   std::uint64_t FullMask() const {
@@ -252,6 +277,15 @@ std::optional<Engine> ParseEngine(std::string_view text);
 /// The SIMD instruction set a renderer's kernels run: kAuto is the widest
 /// this CPU and build have; kScalar is the portable lane emulation.
 enum class Isa { kAuto, kScalar, kSse4, kAvx2, kAvx512 };
+/// The order in which an A-buffer sample composites its surfaces: kExact,
+/// each sample's own depth order wherever a pixel's fragments overlap in
+/// depth; kZmin, Carpenter's order of one depth per fragment (its nearest),
+/// an approximation where surfaces cross inside a pixel (docs/abuffer.md).
+enum class ABufferOrder { kExact, kZmin };
+std::string_view ToString(ABufferOrder order);
+/// Parses exact, zmin.
+std::optional<ABufferOrder> ParseABufferOrder(std::string_view text);
+
 /// "auto", "scalar", "sse4", "avx2", "avx512": the names options take and
 /// stats report.
 std::string_view ToString(Isa isa);
@@ -297,6 +331,7 @@ struct RenderOptions {
   /// frame; off only to measure or test it).
   bool hierarchical_depth = true;
   int abuffer_budget = kDefaultABufferBudget;  ///< A-buffer pool: fragments per pixel of a tile
+  ABufferOrder abuffer_order = ABufferOrder::kExact;  ///< how an A-buffer sample composites
 
   friend bool operator==(const RenderOptions&, const RenderOptions&) = default;
 };

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "raster/detail/abuffer_order.h"
 #include "raster/detail/abuffer_tile.h"
 #include "raster/detail/bin.h"
 #include "raster/detail/clusters.h"
@@ -313,9 +314,13 @@ void GatherTileRow(ABufferWorkspace::State& m, const TileGrid& g, int row, Fragm
         for (int x = x0; x <= x1; ++x, ++pixel) {
           const std::uint32_t count = r.counts[pixel];
           out.first[out.PixelIndex(x, y)] = static_cast<std::uint32_t>(offset);
-          out.approximated[out.PixelIndex(x, y)] = r.approximated[pixel];
+          const std::uint8_t flags = r.approximated[pixel];
+          out.approximated[out.PixelIndex(x, y)] = flags & kListApproximated;
+          if (flags & kListCrossing) {
+            out.crossing_pixels.push_back(static_cast<std::uint32_t>(out.PixelIndex(x, y)));
+          }
           total.worst = std::max(total.worst, count);
-          total.overflow_pixels += r.approximated[pixel];
+          total.overflow_pixels += flags & kListApproximated;
           offset += count;
         }
         AppendRun(run, run + (offset - begin), out.fragments);
@@ -356,6 +361,7 @@ void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, Fra
   out.first.resize(pixels + 1);  // every entry is written by the gather
   out.approximated.resize(pixels);
   out.fragments.clear();
+  out.crossing_pixels.clear();
   {
     ScopedTimer timer(stats, "raster.gather");
     ReserveHuge(out.fragments, FragmentBound(f, context));
@@ -397,17 +403,39 @@ void RunTilesAndGather(const ABufferFrame& f, const ABufferContext& context, Fra
   stats.timings_ms["raster.tiles_cpu"] += static_cast<double>(cpu_ns) * 1e-6;
 }
 
+// Under the exact order, the crossing pixels' per-sample depths
+// (detail/abuffer_order.h), from the frame's set-up triangles.
+CrossingCounts OrderSamples(const ABufferFrame& f, FragmentBuffer& out, Stats& stats) {
+  out.crossing_first.clear();
+  out.crossing_depth.clear();
+  if (out.crossing_pixels.empty()) return {};
+  ScopedTimer timer(stats, "raster.order");
+  std::vector<TriangleRun> runs;
+  for (std::size_t k = 0; k < f.memory->chunks.size(); ++k) {
+    const Chunk& c = f.memory->chunks[k];
+    const std::vector<RasterTriangle>& t = f.memory->states[k].batch.triangles;
+    runs.push_back({c.instance, c.begin, t.data(), t.size()});
+  }
+  return OrderCrossingPixels(f.sample, runs, out);
+}
+
 // The frame's stats from the gathered lists.
-void FinishLists(const FrameListCounts& total, FragmentBuffer& out, Stats& stats) {
+void FinishLists(const FrameListCounts& total, const CrossingCounts& crossing, FragmentBuffer& out,
+                 Stats& stats) {
   const std::size_t pixels = out.num_pixels();
-  // Per pixel: its offset, its approximation flag and its fragments.
+  // Per pixel: its offset, its approximation flag and its fragments; per
+  // crossing pixel its per-sample depths.
   const std::size_t fixed_bytes = sizeof(std::uint32_t) + sizeof(std::uint8_t);
-  const std::size_t bytes = out.fragments.size() * sizeof(Fragment) + pixels * fixed_bytes;
+  const std::size_t bytes =
+      out.fragments.size() * sizeof(Fragment) + pixels * fixed_bytes + crossing.bytes;
   stats.Add("abuffer.fragments", static_cast<std::int64_t>(out.fragments.size()));
   stats.Add("abuffer.insertions", total.insertions);
   stats.Add("abuffer.merged", total.merged);
   stats.Add("abuffer.culled", total.culled);
   stats.Add("abuffer.overflow_pixels", total.overflow_pixels);
+  stats.Add("abuffer.crossing_pixels", crossing.pixels);
+  stats.Add("abuffer.samples_ordered", crossing.samples);
+  stats.Add("abuffer.memory.crossing_bytes", static_cast<std::int64_t>(crossing.bytes));
   stats.Add("abuffer.memory.bytes", static_cast<std::int64_t>(bytes));
   stats.Add("abuffer.memory.worst_pixel_bytes",
             static_cast<std::int64_t>(total.worst * sizeof(Fragment) + fixed_bytes));
@@ -433,6 +461,7 @@ void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& ou
   SetupAndBin(f, stats);
   FrameListCounts total;
   RunTilesAndGather(f, context, out, total, stats);
+  const CrossingCounts crossing = OrderSamples(f, out, stats);
   SetupCounts counts;
   std::int64_t input = 0;
   for (std::size_t k = 0; k < f.memory->chunks.size(); ++k) {
@@ -441,7 +470,7 @@ void RunFrame(ABufferFrame& f, const ABufferContext& context, FragmentBuffer& ou
   for (const scene::Mesh* mesh : f.meshes)
     input += static_cast<std::int64_t>(mesh->num_triangles());
   AddTriangleCounts(counts, input, stats);
-  FinishLists(total, out, stats);
+  FinishLists(total, crossing, out, stats);
 }
 
 }  // namespace
@@ -473,6 +502,7 @@ void detail::RasterizeABufferOnPath(const scene::Scene& scene, const RenderOptio
   FillSampleOffsets(f.sample, offsets);
   context.offsets = &offsets;
   context.budget = options.abuffer_budget;
+  context.exact_order = options.abuffer_order == ABufferOrder::kExact;
   context.path = path;
   context.opaque = targets.opaque;
   FragmentBuffer& out = *targets.fragments;

@@ -25,6 +25,7 @@
 #include <new>
 #include <vector>
 
+#include "raster/detail/abuffer_order.h"
 #include "raster/detail/abuffer_run.h"
 #include "raster/detail/prefetch.h"
 
@@ -489,8 +490,9 @@ void ResetLists(std::size_t pixels, ABufferScratch& s) {
 // scratch.lists) written to the tile's fragments at out + written, with
 // their counts, flags and the run's start: while the row's lists are still in the
 // L1 cache, instead of a second pass over the whole tile's pool.
-void EmitRow(const TileRect& tile, const TileRect& area, int py, const ABufferScratch& s,
-             Fragment* out, std::size_t& written, ABufferTileResult& result) {
+void EmitRow(const ABufferContext& context, const TileRect& tile, const TileRect& area, int py,
+             const ABufferScratch& s, Fragment* out, std::size_t& written,
+             ABufferTileResult& result) {
   const PixelList* lists = s.lists.data() + static_cast<std::size_t>(py - area.y0) * area.width();
   const std::size_t first =
       static_cast<std::size_t>(py - tile.y0) * tile.width() + (area.x0 - tile.x0);
@@ -501,7 +503,7 @@ void EmitRow(const TileRect& tile, const TileRect& area, int py, const ABufferSc
     const PixelList& list = lists[k];
     const auto count = static_cast<std::size_t>(list.count);
     result.counts[first + k] = static_cast<std::uint32_t>(count);
-    result.approximated[first + k] = list.approximated ? 1 : 0;
+    result.approximated[first + k] = ListFlags(context, list);
     std::copy_n(list.slots, count, out + written);
     written += count;
   }
@@ -555,7 +557,15 @@ void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferSc
   s.masks.resize(kBlockPx);
 }
 
-void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result) {
+std::uint8_t ListFlags(const ABufferContext& context, const PixelList& list) {
+  if (list.approximated) return kListApproximated;
+  const bool crossing = context.exact_order && IsCrossingList(context.sample->format, list.slots,
+                                                              static_cast<std::size_t>(list.count));
+  return crossing ? kListCrossing : 0;
+}
+
+void CopyOutLists(const ABufferContext& context, const TileRect& tile, ABufferScratch& scratch,
+                  ABufferTileResult& result) {
   const std::size_t pixels = static_cast<std::size_t>(tile.width()) * tile.height();
   result.counts.resize(pixels);
   result.approximated.resize(pixels);
@@ -568,7 +578,7 @@ void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResu
       result.run_starts[p / tile.width()] = static_cast<std::uint32_t>(total);
     }
     result.counts[p] = static_cast<std::uint32_t>(list.count);
-    result.approximated[p] = list.approximated ? 1 : 0;
+    result.approximated[p] = ListFlags(context, list);
     total += static_cast<std::size_t>(list.count);
   }
   Fragment* out = scratch.arena.Reserve(total);
@@ -632,7 +642,7 @@ void RasterizeABufferTile(const ABufferContext& context,
       }
       for (int py = area.y0; py <= area.y1; ++py) {
         for (int px = area.x0; px <= area.x1; ++px) run.OpaqueFragments(px, py, result.list_counts);
-        EmitRow(tile, area, py, scratch, out, written, result);
+        EmitRow(context, tile, area, py, scratch, out, written, result);
       }
     }
   }

@@ -48,7 +48,7 @@ void RasterizeABufferTileSimple(const ABufferContext& context,
   PrepareScratch(context, static_cast<std::size_t>(tile.width()) * tile.height(), scratch);
   TileRun run(context, triangles, scratch, tile);
   RunPhases(run, triangles, tile, result.list_counts);
-  CopyOutLists(tile, scratch, result);
+  CopyOutLists(context, tile, scratch, result);
 }
 
 }  // namespace tessera::raster::detail

@@ -103,6 +103,7 @@ struct Scene {
   std::optional<Precision> precision;  ///< "precision": fast or exact
   std::optional<int> samples;          ///< "samples": 1, 2, 4, 8, 16, 32 or 64
   std::optional<int> abuffer_budget;   ///< "abuffer_budget": 1..1024 fragments per pixel
+  std::optional<ABufferOrder> abuffer_order;  ///< "abuffer_order": exact or zmin
 };
 
 // --- camera ------------------------------------------------------------------

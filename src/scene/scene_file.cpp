@@ -22,9 +22,9 @@ namespace {
 using Json = nlohmann::json;
 using Keys = std::vector<std::string>;
 
-const Keys kTopKeys = {"camera", "image",   "meshes",  "lights",
-                       "ambient", "shading", "method", "precision",
-                       "samples", "abuffer_budget"};
+const Keys kTopKeys = {"camera",  "image",          "meshes",       "lights",
+                       "ambient", "shading",        "method",       "precision",
+                       "samples", "abuffer_budget", "abuffer_order"};
 const Keys kCameraKeys = {"eye", "target", "up", "fov_y_deg", "near", "far"};
 const Keys kImageKeys = {"width", "height"};
 const Keys kMeshKeys = {"file", "generate", "matrix", "material"};
@@ -205,7 +205,8 @@ class SceneParser {
     if (root.contains("shading")) scene.shading = Choice(root["shading"], "shading", kShadingNames);
   }
 
-  // "method", "precision", "samples", "abuffer_budget": rendering defaults that the
+  // "method", "precision", "samples", "abuffer_budget", "abuffer_order":
+  // rendering defaults that the
   // command line overrides (docs/scene-format.md).
   void ParseRendering(const Json& root, Scene& scene) const {
     if (root.contains("method")) {
@@ -228,6 +229,10 @@ class SceneParser {
               std::to_string(kMaxABufferBudget) + " fragments per pixel");
       }
       scene.abuffer_budget = static_cast<int>(n);
+    }
+    if (root.contains("abuffer_order")) {
+      scene.abuffer_order =
+          ParseABufferOrder(Choice(root["abuffer_order"], "abuffer_order", {"exact", "zmin"}));
     }
   }
 

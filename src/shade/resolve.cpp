@@ -93,11 +93,14 @@ class PixelResolver {
       : buffer_(buffer), shader_(frame), needs_barycentrics_(
                                              detail::NeedsBarycentrics(frame.shading)) {}
 
-  glm::vec4 Resolve(std::size_t pixel) {
+  /// `crossing`: the pixel is one of the buffer's crossing pixels.
+  glm::vec4 Resolve(std::size_t pixel, bool crossing) {
     const std::uint32_t begin = buffer_.first[pixel], end = buffer_.first[pixel + 1];
     if (begin == end) return glm::vec4(0.0f);  // the oracle's sum of zeros
     glm::vec4 colour;
-    if (Validate(pixel, begin, end) && ResolveOpaque(pixel, begin, end, colour)) return colour;
+    const bool opaque = Validate(pixel, begin, end);
+    if (crossing) return Average(CompositeBySample(pixel));
+    if (opaque && ResolveOpaque(pixel, begin, end, colour)) return colour;
     const int count = Composite(pixel, begin, end);
     return Average(count);
   }
@@ -195,6 +198,30 @@ class PixelResolver {
     return count;
   }
 
+  /// Composite for a crossing pixel, whose samples composite their
+  /// fragments each in its own order (FragmentBuffer::SampleOrder): a class
+  /// per sample, the same operations. Returns the number of classes.
+  int CompositeBySample(std::size_t pixel) {
+    const int n = buffer_.pattern.count();
+    for (int k = 0; k < n; ++k) {
+      SampleClass& s = classes_[k];
+      s = {std::uint64_t{1} << k, 0.0, 0.0, 0.0, 1.0, true, true};
+      buffer_.SampleOrder(pixel, k, order_);
+      for (std::size_t j = 0; j < order_.size() && s.t > 0.0; ++j) {
+        const glm::dvec3 c = Colour(pixel, order_[j]);
+        const double a = buffer_.fragments[order_[j]].alpha;
+        const double w = s.t * a;
+        s.r += w * c.r;
+        s.g += w * c.g;
+        s.b += w * c.b;
+        s.t *= 1.0 - a;
+        s.exact = s.fresh && a == 1.0;
+        s.fresh = false;
+      }
+    }
+    return n;
+  }
+
   /// The fragment's colour as the oracle has it: Shade's box filter of one
   /// sample, (0 + c) / 1 in double, stored as a float.
   glm::dvec3 Colour(std::size_t pixel, std::uint32_t index) {
@@ -245,14 +272,21 @@ class PixelResolver {
   detail::SurfaceShader shader_;
   bool needs_barycentrics_;
   SampleClass classes_[kMaxFragmentSamples];
+  std::vector<std::uint32_t> order_;  // a sample's fragments (CompositeBySample)
 };
 
 void ResolveTile(const FragmentBuffer& buffer, PixelResolver& resolver,
                  const tbb::blocked_range2d<int>& tile, Image& image) {
+  const std::vector<std::uint32_t>& crossing = buffer.crossing_pixels;
   for (int y = tile.rows().begin(); y < tile.rows().end(); ++y) {
+    // The row's crossing pixels, met in order.
+    auto next = std::lower_bound(crossing.begin(), crossing.end(),
+                                 buffer.PixelIndex(tile.cols().begin(), y));
     for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
       const std::size_t p = buffer.PixelIndex(x, y);
-      image.pixels[p] = resolver.Resolve(p);
+      const bool is_crossing = next != crossing.end() && *next == p;
+      next += is_crossing ? 1 : 0;
+      image.pixels[p] = resolver.Resolve(p, is_crossing);
     }
   }
 }
@@ -300,6 +334,7 @@ void ValidateFragmentLayout(const FragmentBuffer& b) {
       Fail(kWhere, "fragment list of pixel " + std::to_string(p) + " ends before it begins");
     }
   }
+  if (const std::string problem = b.CrossingProblem(); !problem.empty()) Fail(kWhere, problem);
 }
 
 }  // namespace detail

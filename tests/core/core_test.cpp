@@ -1,13 +1,14 @@
 // Tests of the shared vocabulary: depth encodings are monotonic and hit their
 // ends, option parsing round-trips, atomic writes never leave partial files.
-#include <cmath>
-#include <fstream>
-#include <random>
+#include "core/core.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "core/core.h"
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <vector>
 
 namespace tessera {
 namespace {
@@ -146,6 +147,88 @@ TEST(Core, AtomicWriteKeepsTheOldFileWhenTheWriterFails) {
   again >> content;
   EXPECT_EQ(content, "new");
   std::filesystem::remove_all(dir);
+}
+
+TEST(Core, ABufferOrderNamesRoundTrip) {
+  for (ABufferOrder o : {ABufferOrder::kExact, ABufferOrder::kZmin}) {
+    EXPECT_EQ(ParseABufferOrder(ToString(o)), o);
+  }
+  EXPECT_FALSE(ParseABufferOrder("carpenter").has_value());
+  EXPECT_EQ(RenderOptions{}.abuffer_order, ABufferOrder::kExact);
+}
+
+// Two pixels of three fragments over 4 samples: pixel 0 in list order,
+// pixel 1 a crossing pixel whose per-sample depths reverse the list at
+// sample 2 and tie fragment 0 with 1 at sample 1 and with 2 at sample 3
+// (ids decide).
+FragmentBuffer CrossingBuffer() {
+  FragmentBuffer b;
+  b.width = 2;
+  b.height = 1;
+  b.pattern = *SamplePattern::Standard(4);
+  b.depth_format = DepthFormat::kF32;  // nearer is smaller
+  const auto fragment = [](std::uint32_t prim, std::uint64_t coverage, float near, float far) {
+    Fragment f;
+    f.mesh_id = 0;
+    f.prim_id = prim;
+    f.coverage = coverage;
+    f.depth = near;
+    f.depth_far = far;
+    f.alpha = 0.5f;
+    return f;
+  };
+  for (int p = 0; p < 2; ++p) {
+    b.fragments.push_back(fragment(7, 0b1111, 0.1f, 0.4f));
+    b.fragments.push_back(fragment(5, 0b0110, 0.2f, 0.3f));
+    b.fragments.push_back(fragment(2, 0b1100, 0.25f, 0.35f));
+  }
+  b.first = {0, 3, 6};
+  b.approximated = {0, 0};
+  b.crossing_pixels = {1};
+  b.crossing_first = {0, 12};
+  // Fragment j's depth at sample s; -1 where it does not cover s.
+  b.crossing_depth = {0.1f,  0.2f,  0.4f,  0.3f,   // prim 7
+                      -1.0f, 0.2f,  0.3f,  -1.0f,  // prim 5
+                      -1.0f, -1.0f, 0.35f, 0.3f};  // prim 2
+  return b;
+}
+
+TEST(Core, SampleOrderIsEachSamplesDepthOrderInCrossingPixels) {
+  const FragmentBuffer b = CrossingBuffer();
+  EXPECT_TRUE(b.CrossingProblem().empty()) << b.CrossingProblem();
+  EXPECT_EQ(b.CrossingIndex(0), -1);
+  EXPECT_EQ(b.CrossingIndex(1), 0);
+  std::vector<std::uint32_t> order;
+  const std::vector<std::vector<std::uint32_t>> list = {{0}, {0, 1}, {0, 1, 2}, {0, 2}};
+  const std::vector<std::vector<std::uint32_t>> crossing = {{3}, {4, 3}, {4, 5, 3}, {5, 3}};
+  for (int s = 0; s < 4; ++s) {
+    b.SampleOrder(0, s, order);
+    EXPECT_EQ(order, list[static_cast<std::size_t>(s)]) << "sample " << s;
+    b.SampleOrder(1, s, order);
+    EXPECT_EQ(order, crossing[static_cast<std::size_t>(s)]) << "sample " << s;
+  }
+}
+
+TEST(Core, CrossingProblemNamesMalformedArrays) {
+  const FragmentBuffer good = CrossingBuffer();
+  FragmentBuffer b = good;
+  b.crossing_depth.pop_back();
+  EXPECT_NE(b.CrossingProblem().find("not indexed"), std::string::npos) << b.CrossingProblem();
+  b = good;
+  b.crossing_pixels = {2};
+  EXPECT_NE(b.CrossingProblem().find("out of order or range"), std::string::npos);
+  b = good;
+  b.crossing_first = {0, 8};
+  b.crossing_depth.resize(8);
+  EXPECT_NE(b.CrossingProblem().find("one depth per fragment"), std::string::npos);
+  b = good;
+  b.crossing_depth[5] = std::nanf("");
+  EXPECT_NE(b.CrossingProblem().find("NaN"), std::string::npos);
+  b = good;
+  b.crossing_pixels.clear();
+  b.crossing_first = {0};
+  b.crossing_depth.clear();
+  EXPECT_TRUE(b.CrossingProblem().empty());
 }
 
 }  // namespace

@@ -103,6 +103,15 @@ inline void ExpectSameLists(const FragmentBuffer& a, const FragmentBuffer& b,
     ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b1), std::bit_cast<std::uint32_t>(y.b1)) << what;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b2), std::bit_cast<std::uint32_t>(y.b2)) << what;
   }
+  // The exact order's per-sample depths of crossing pixels, likewise.
+  ASSERT_EQ(a.crossing_pixels, b.crossing_pixels) << what;
+  ASSERT_EQ(a.crossing_first, b.crossing_first) << what;
+  ASSERT_EQ(a.crossing_depth.size(), b.crossing_depth.size()) << what;
+  for (std::size_t i = 0; i < a.crossing_depth.size(); ++i) {
+    ASSERT_EQ(std::bit_cast<std::uint32_t>(a.crossing_depth[i]),
+              std::bit_cast<std::uint32_t>(b.crossing_depth[i]))
+        << what << " crossing depth " << i;
+  }
 }
 
 }  // namespace tessera::raster::testing

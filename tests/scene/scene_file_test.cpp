@@ -111,7 +111,7 @@ TEST(SceneFile, UnknownKeysAreErrorsAtEveryLevel) {
   const std::string cube = R"({"generate": {"kind": "cube"}})";
   EXPECT_ERROR(LoadText(dir, R"({"shade": "flat", "meshes": [)" + cube + "]}"), "scene.json",
                "unknown key 'shade' at the top level (expected camera, image, meshes, lights, "
-               "ambient, shading, method, precision, samples, abuffer_budget)");
+               "ambient, shading, method, precision, samples, abuffer_budget, abuffer_order)");
   EXPECT_ERROR(LoadText(dir, R"({"camera": {"fov": 40}, "meshes": [)" + cube + "]}"),
                "unknown key 'fov' in camera", "fov_y_deg");
   EXPECT_ERROR(LoadText(dir, R"({"image": {"w": 4}, "meshes": [)" + cube + "]}"),

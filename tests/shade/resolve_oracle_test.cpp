@@ -170,6 +170,60 @@ TEST(ResolveOracle, RandomFragmentBuffersResolveAsTheOracle) {
   }
 }
 
+// RandomBuffer with every other pixel of two fragments or more made a
+// crossing pixel, its per-sample depths random (ties included): each
+// sample then composites in its own order (FragmentBuffer::SampleOrder),
+// and the resolve must still give the oracle's bits.
+TEST(ResolveOracle, CrossingPixelsResolveAsTheOracle) {
+  const scene::Scene s = Materials();
+  for (int samples : {2, 4, 16, 33, 64}) {
+    FragmentBuffer b = RandomBuffer(2000 + samples, samples, s);
+    std::mt19937_64 rng(samples);
+    b.crossing_first = {0};
+    for (std::size_t p = 0; p < b.num_pixels(); ++p) {
+      const std::size_t n = b.first[p + 1] - b.first[p];
+      if (n < 2 || p % 2 == 0) continue;
+      b.crossing_pixels.push_back(static_cast<std::uint32_t>(p));
+      for (std::size_t k = 0; k < n * static_cast<std::size_t>(samples); ++k) {
+        b.crossing_depth.push_back(static_cast<float>(rng() % 8) / 8.0f);
+      }
+      b.crossing_first.push_back(static_cast<std::uint32_t>(b.crossing_depth.size()));
+    }
+    ASSERT_GT(b.crossing_pixels.size(), 10u);
+    for (Shading mode : kModes) {
+      ShadeOptions o;
+      o.shading = mode;
+      o.threads = 1;
+      const Image expected = detail::ResolveFragmentsReference(b, s, o);
+      for (int threads : {1, 3}) {
+        o.threads = threads;
+        ExpectSameImage(ResolveFragments(b, s, o), expected,
+                        std::to_string(samples) + " samples, " + std::string(ToString(mode)) +
+                            ", " + std::to_string(threads) + " threads");
+      }
+    }
+    // The order matters: the same buffer without its crossing pixels
+    // resolves differently somewhere.
+    FragmentBuffer plain = b;
+    plain.crossing_pixels.clear();
+    plain.crossing_first = {0};
+    plain.crossing_depth.clear();
+    ShadeOptions o;
+    EXPECT_NE(ResolveFragments(plain, s, o).pixels, ResolveFragments(b, s, o).pixels);
+  }
+}
+
+TEST(ResolveOracle, MalformedCrossingArraysAreAnError) {
+  const scene::Scene s = Materials();
+  FragmentBuffer b = RandomBuffer(77, 4, s);
+  b.crossing_pixels = {static_cast<std::uint32_t>(b.num_pixels())};
+  b.crossing_first = {0, 0};
+  for (const bool reference : {false, true}) {
+    EXPECT_NE(ErrorOf(b, s, ShadeOptions{}, reference).find("out of order or range"),
+              std::string::npos);
+  }
+}
+
 TEST(ResolveOracle, UnderflowingTransmittanceEndsTheCompositeAsInTheOracle) {
   // 60 full layers of alpha 1 − 2^-24 over half the samples: T reaches 0
   // by underflow (2^-24·60 < 2^-1074), not by an opaque fragment; the other

@@ -48,7 +48,14 @@ struct ABufferContext {
   int budget = 8;  ///< fragments per pixel
   std::uint64_t full_mask = 0;
   VisibilityBuffer* opaque = nullptr;  ///< optional per-sample opaque visibility
+  /// ABufferOrder::kExact: the tiles flag their crossing pixels
+  /// (detail/abuffer_order.h).
+  bool exact_order = true;
 };
+
+/// A finished list's flag byte in a tile result (kListApproximated,
+/// kListCrossing).
+std::uint8_t ListFlags(const ABufferContext& context, const PixelList& list);
 
 /// Asks the kernel to back the whole 2 MiB pages inside [data, data + bytes)
 /// with transparent huge pages before they are first touched (advice only:
@@ -128,7 +135,7 @@ struct ABufferTileResult {
   int run_px = 1;
   std::vector<std::uint32_t> run_starts;
   const Fragment* fragments = nullptr;
-  std::vector<std::uint8_t> approximated;
+  std::vector<std::uint8_t> approximated;  ///< per pixel: ListFlags
   ListCounts list_counts;
   /// The tile's working set (its pool slots and sample buffers): what the
   /// tile needs, not what the reused scratch holds.
@@ -227,6 +234,7 @@ void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferSc
 /// Copies the tile's lists (scratch.lists holds the whole tile's), pixels in
 /// row-major order, into the thread's arena and fills `result` (counts,
 /// one run per row, flags, pool bytes).
-void CopyOutLists(const TileRect& tile, ABufferScratch& scratch, ABufferTileResult& result);
+void CopyOutLists(const ABufferContext& context, const TileRect& tile, ABufferScratch& scratch,
+                  ABufferTileResult& result);
 
 }  // namespace tessera::raster::detail

@@ -47,16 +47,16 @@ VisibilityBuffer FragmentsAsSamples(const FragmentBuffer& b) {
 // box filter: premultiplied RGBA, alpha = mean coverage-weighted opacity.
 glm::vec4 ResolvePixel(const FragmentBuffer& b, const std::vector<glm::vec4>& colours,
                        std::size_t pixel) {
-  const std::uint32_t begin = b.first[pixel], end = b.first[pixel + 1];
   const int n = b.pattern.count();
   glm::dvec4 sum(0.0);
+  std::vector<std::uint32_t> order;  // the sample's fragments, in its composite order
   for (int s = 0; s < n; ++s) {
-    const std::uint64_t bit = std::uint64_t{1} << s;
     glm::dvec3 c(0.0);
     double transmit = 1.0;
-    for (std::uint32_t i = begin; i < end && transmit > 0.0; ++i) {
+    b.SampleOrder(pixel, s, order);
+    for (std::size_t k = 0; k < order.size() && transmit > 0.0; ++k) {
+      const std::uint32_t i = order[k];
       const Fragment& f = b.fragments[i];
-      if (!(f.coverage & bit)) continue;
       const double a = f.alpha;
       c += transmit * a * glm::dvec3(colours[i]);
       transmit *= 1.0 - a;
