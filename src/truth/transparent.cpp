@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <tuple>
 #include <type_traits>
@@ -101,29 +102,52 @@ struct Band {
 };
 
 // Two hits of one mesh this close in t, on triangles that share a corner,
-// are one crossing of its surface: a ray through a shared edge or vertex
-// meets every triangle there, at t equal up to the float error of each hit
-// (a few 2^-24 of the vertex distance, <= 2.6·t after splitting:
-// docs/verification.md), and the rasterizer's fill rule gives such a sample
-// to exactly one of them. 2^-18·t is above that error and far below the gap
-// between two real crossings of a surface except within a hair of its
-// silhouette, where either answer is an edge. Triangles that share no
-// corner are two surfaces however close (the folds of a scan, triangles of
-// a soup that cross): both are layers.
+// at that corner, are one crossing of its surface: a ray through a shared
+// edge or vertex meets every triangle there, at t equal up to the float
+// error of each hit (a few 2^-24 of the vertex distance, <= 2.6·t after
+// splitting: docs/verification.md), and the rasterizer's fill rule gives
+// such a sample to exactly one of them. 2^-18·t is above that error and far
+// below the gap between two real crossings of a surface except within a
+// hair of its silhouette, where either answer is an edge. Two triangles
+// that share no corner, or that a ray meets away from the corner they
+// share, are two surfaces however close (the folds of a scan, triangles of
+// a soup that cross, two layers of one mesh that cross at a shared vertex).
 constexpr float kSameCrossing = 1.0f / (1 << 18);
 
-// Whether triangles a and b of a mesh share a corner: an index, or a
-// position (a mesh may repeat a vertex, e.g. to split its normals). The
-// mesh's own triangles, since the truth may have split them into pieces.
-bool ShareCorner(const scene::Mesh& m, std::uint32_t a, std::uint32_t b) {
+// The barycentric weight a hit may give a corner and still be on the
+// triangle's boundary away from it: on an edge the opposite corner's
+// weight is 0 up to the float error of the hit (a few 2^-24).
+constexpr float kOnBoundary = 1.0f / (1 << 18);
+
+// Weights of a record's hit, corner by corner (b0 = 1 - b1 - b2).
+std::array<float, 3> Weights(const Record& r) { return {1.0f - r.b1 - r.b2, r.b1, r.b2}; }
+
+// Whether hits e and r, of triangles of mesh m, are one crossing of the
+// mesh's surface through a corner they share: an index, or a position (a
+// mesh may repeat a vertex, e.g. to split its normals), and on each
+// triangle the hit gives its other corners no weight (it lies on the edge
+// or at the vertex they share). The mesh's own triangles: the truth may have
+// split them into pieces, whose hits carry the original's barycentrics.
+bool OneCrossing(const scene::Mesh& m, const Record& e, const Record& r) {
+  bool shared_e[3] = {false, false, false}, shared_r[3] = {false, false, false};
+  bool any = false;
   for (int k = 0; k < 3; ++k) {
-    const std::uint32_t i = m.indices[3 * std::size_t{a} + k];
+    const std::uint32_t i = m.indices[3 * std::size_t{e.prim} + k];
     for (int l = 0; l < 3; ++l) {
-      const std::uint32_t j = m.indices[3 * std::size_t{b} + l];
-      if (i == j || (m.x[i] == m.x[j] && m.y[i] == m.y[j] && m.z[i] == m.z[j])) return true;
+      const std::uint32_t j = m.indices[3 * std::size_t{r.prim} + l];
+      if (i == j || (m.x[i] == m.x[j] && m.y[i] == m.y[j] && m.z[i] == m.z[j])) {
+        shared_e[k] = shared_r[l] = any = true;
+      }
     }
   }
-  return false;
+  if (!any) return false;
+  const std::array<float, 3> we = Weights(e), wr = Weights(r);
+  for (int k = 0; k < 3; ++k) {
+    if ((!shared_e[k] && we[k] > kOnBoundary) || (!shared_r[k] && wr[k] > kOnBoundary)) {
+      return false;
+    }
+  }
+  return true;
 }
 
 // Sorts one ray's records front to back (ties by mesh, then primitive: the
@@ -138,13 +162,13 @@ std::uint32_t KeepLayers(std::vector<Record>& records, const LayerJob& job, Band
   });
   const std::size_t start = band.entries.size();
   for (const Record& r : records) {
-    const bool repeat = std::any_of(
-        band.entries.begin() + static_cast<std::ptrdiff_t>(start), band.entries.end(),
-        [&](const Record& e) {
-          return e.mesh == r.mesh &&
-                 (e.prim == r.prim || (r.t - e.t <= kSameCrossing * r.t &&
-                                       ShareCorner(MeshOf(*job.source, r.mesh), e.prim, r.prim)));
-        });
+    const bool repeat =
+        std::any_of(band.entries.begin() + static_cast<std::ptrdiff_t>(start), band.entries.end(),
+                    [&](const Record& e) {
+                      return e.mesh == r.mesh &&
+                             (e.prim == r.prim || (r.t - e.t <= kSameCrossing * r.t &&
+                                                   OneCrossing(MeshOf(*job.source, r.mesh), e, r)));
+                    });
     if (repeat) continue;
     if (band.entries.size() - start == static_cast<std::size_t>(LayerBuffer::kMaxLayers)) {
       ++band.truncated;

@@ -72,16 +72,14 @@ scene::Scene Shells(int width, int height) {
 }
 
 // One mesh of two layers: a sphere and the same sphere turned by 0.02 rad
-// about an axis through none of its vertices, whose facets cross the first
-// one's everywhere a hair apart. (Turned about y, the two layers would
-// share the poles, and the truth would take two crossing triangles there
-// that share a corner within 2^-18·t of each other for one crossing of a
-// surface through that corner: docs/verification.md.)
-scene::Scene Layers(int width, int height) {
+// about `axis`, whose facets cross the first one's everywhere a hair apart.
+// Turned about y, the layers share the poles: triangles of both that meet
+// there and cross are still two surfaces to the truth (its shared-corner
+// rule merges hits at the corner only).
+scene::Scene Layers(int width, int height, const glm::dvec3& axis) {
   scene::Scene s = Empty(width, height);
   scene::Mesh m = scene::Generate({"sphere", 3000, 1});
   const std::size_t n = m.num_vertices(), t = m.indices.size();
-  const glm::dvec3 axis = glm::normalize(glm::dvec3(0.3, 0.8, 0.5));
   const double c = std::cos(0.02), si = std::sin(0.02);
   for (std::size_t v = 0; v < n; ++v) {
     // Rodrigues' rotation of the vertex about `axis`.
@@ -116,10 +114,12 @@ struct Case {
 };
 
 TEST(Api, CrossingTransparentSurfacesVerifyWithTheExactOrder) {
-  const Case cases[] = {{"bunny", Bunny(320, 180), {16, 32}},
-                        {"soup", Soup(160, 100), {1, 4, 16, 64}},
-                        {"shells", Shells(96, 54), {4, 16, 64}},
-                        {"layers", Layers(96, 54), {4, 16}}};
+  const Case cases[] = {
+      {"bunny", Bunny(320, 180), {16, 32}},
+      {"soup", Soup(160, 100), {1, 4, 16, 64}},
+      {"shells", Shells(96, 54), {4, 16, 64}},
+      {"layers", Layers(96, 54, glm::normalize(glm::dvec3(0.3, 0.8, 0.5))), {4, 16}},
+      {"poles", Layers(96, 54, glm::dvec3(0.0, 1.0, 0.0)), {4, 16}}};
   for (const Case& c : cases) {
     std::int64_t zmin_unexplained = 0;
     for (int samples : c.samples) {

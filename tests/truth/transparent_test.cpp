@@ -301,38 +301,42 @@ TEST(Truth, SplitTransparentQuadIsOneLayer) {
   }
 }
 
-// Two triangles of one mesh that share no corner and cross each other, 10^-6
-// apart in depth or less (the folds of a scan, crossing triangles of a
-// soup): two surfaces, so every ray inside both meets two layers, however
-// close their hits (the shared-edge rule must not merge them).
+// Two triangles of one mesh that cross each other, 10^-6 apart in depth or
+// less (the folds of a scan, crossing triangles of a soup), sharing no
+// corner or only their apex: two surfaces, so every ray inside both meets
+// two layers, however close their hits (the shared-corner rule must not
+// merge them away from the corner).
 TEST(Truth, CrossingTrianglesOfOneMeshAreTwoLayers) {
-  scene::Scene scene = MakeScene(48, 32, {0.0, 0.0, 0.0}, {0.0, 0.0, -1.0});
-  AddInstance(scene, MakeMesh({{-2.0, -2.0, -3.0},
-                               {2.0, -2.0, -3.0},
-                               {0.0, 2.0, -3.0},
-                               {-2.0, -1.8, -3.0 + 1e-6},
-                               {2.0, -1.8, -3.0 - 1e-6},
-                               {0.0, 1.9, -3.0}},
-                              {0, 1, 2, 3, 4, 5}));
-  scene.instances[0].material.opacity = 0.5f;
-  const truth::LayerBuffer layers = TraceLayers(scene, RenderOptions{}, SamplePattern::Center());
-  int both = 0;
-  for (int y = 0; y < scene.height; ++y) {
-    for (int x = 0; x < scene.width; ++x) {
-      // Where the ray meets the triangles' distance: |x| <= 0.5 and
-      // -1.5 <= y <= 0.3 lies inside both (at y = 0.3 they reach |x| <
-      // 0.85, at y = -1.5 beyond 1.7), 0.35 or more from any edge.
-      const glm::dvec3 p = ScreenToWorld(scene, {x + 0.5, y + 0.5}, 3.0);
-      if (std::fabs(p.x) > 0.5 || p.y < -1.5 || p.y > 0.3) continue;
-      const std::size_t i = layers.Index(x, y, 0);
-      ASSERT_EQ(layers.first[i + 1] - layers.first[i], 2u) << x << "," << y;
-      const std::uint32_t j = layers.first[i];
-      EXPECT_NE(layers.prim_id[j], layers.prim_id[j + 1]);
-      EXPECT_LT(std::fabs(layers.t[j] - layers.t[j + 1]), 1e-5f * layers.t[j]);
-      ++both;
+  for (const bool shared_apex : {false, true}) {
+    SCOPED_TRACE(shared_apex ? "sharing the apex" : "sharing no corner");
+    scene::Scene scene = MakeScene(48, 32, {0.0, 0.0, 0.0}, {0.0, 0.0, -1.0});
+    AddInstance(scene, MakeMesh({{-2.0, -2.0, -3.0},
+                                 {2.0, -2.0, -3.0},
+                                 {0.0, 2.0, -3.0},
+                                 {-2.0, -1.8, -3.0 + 1e-6},
+                                 {2.0, -1.8, -3.0 - 1e-6},
+                                 {0.0, 1.9, -3.0}},
+                                {0, 1, 2, 3, 4, shared_apex ? 2u : 5u}));
+    scene.instances[0].material.opacity = 0.5f;
+    const truth::LayerBuffer layers = TraceLayers(scene, RenderOptions{}, SamplePattern::Center());
+    int both = 0;
+    for (int y = 0; y < scene.height; ++y) {
+      for (int x = 0; x < scene.width; ++x) {
+        // Where the ray meets the triangles' distance: |x| <= 0.5 and
+        // -1.5 <= y <= 0.3 lies inside both (at y = 0.3 they reach |x| <
+        // 0.85, at y = -1.5 beyond 1.7), 0.35 or more from any edge.
+        const glm::dvec3 p = ScreenToWorld(scene, {x + 0.5, y + 0.5}, 3.0);
+        if (std::fabs(p.x) > 0.5 || p.y < -1.5 || p.y > 0.3) continue;
+        const std::size_t i = layers.Index(x, y, 0);
+        ASSERT_EQ(layers.first[i + 1] - layers.first[i], 2u) << x << "," << y;
+        const std::uint32_t j = layers.first[i];
+        EXPECT_NE(layers.prim_id[j], layers.prim_id[j + 1]);
+        EXPECT_LT(std::fabs(layers.t[j] - layers.t[j + 1]), 1e-5f * layers.t[j]);
+        ++both;
+      }
     }
+    EXPECT_GT(both, 200);
   }
-  EXPECT_GT(both, 200);
 }
 
 TEST(Truth, CompositeRejectsAColourCountThatIsNotTheLayerCount) {
