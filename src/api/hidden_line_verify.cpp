@@ -199,7 +199,7 @@ Verification VerifyHiddenLine(const scene::Scene& scene, const RenderOptions& op
                         std::ldexp(1.0, -options.subpixel_bits) * std::sqrt(2.0)};
   compare::Report& r = v.report;
   r.classes.assign(v.truth.visibility.num_samples(), compare::SampleClass::kAgree);
-  std::int64_t counts[4] = {0, 0, 0, 0}, checked_visible = 0;
+  std::int64_t counts[5] = {0, 0, 0, 0, 0}, checked_visible = 0;
   for (const visibility::EdgePiece& piece : lines.pieces) {
     visibility::ForEachPieceSample(
         piece, scene.width, scene.height, pattern, [&](int x, int y, int s, double t) {
@@ -210,7 +210,10 @@ Verification VerifyHiddenLine(const scene::Scene& scene, const RenderOptions& op
           worst = std::max(worst, c);
         });
   }
-  r.agree = counts[0], r.edge = counts[1], r.depth_tie = counts[2], r.unexplained = counts[3];
+  using C = compare::SampleClass;
+  r.agree = counts[static_cast<int>(C::kAgree)], r.edge = counts[static_cast<int>(C::kEdge)];
+  r.depth_tie = counts[static_cast<int>(C::kDepthTie)];
+  r.unexplained = counts[static_cast<int>(C::kUnexplained)];
   r.samples = r.agree + r.edge + r.depth_tie + r.unexplained;
   v.stats.Add("hidden_line.checked.visible", checked_visible);
   v.stats.Add("hidden_line.checked.hidden", r.samples - checked_visible);

@@ -215,6 +215,7 @@ void PrintTable(const api::Verification& v) {
   row("agree", r.agree);
   row("edge", r.edge);
   row("depth_tie", r.depth_tie);
+  if (r.pixel_order > 0) row("pixel_order", r.pixel_order);
   row("unexplained", r.unexplained);
   std::printf("  %-12s %12" PRId64 "\n", "total", r.samples);
   std::printf("  depth error on the same primitive: max %.3g, rms %.3g over %" PRId64

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "compare/compare.h"
 #include "compare/detail/classify.h"
@@ -86,24 +87,157 @@ void ValidateInputs(const SurfaceLists& a, const SurfaceLists& t, const Resolved
   }
 }
 
-// Index of the first entry where sample i's lists differ, or -1 if equal.
-std::ptrdiff_t FirstDifference(const SurfaceLists& a, const SurfaceLists& t, std::size_t i) {
+// Whether sample i's lists hold the same entries in the same order.
+bool SameList(const SurfaceLists& a, const SurfaceLists& t, std::size_t i) {
   const std::uint32_t na = a.first[i + 1] - a.first[i];
-  const std::uint32_t nt = t.first[i + 1] - t.first[i];
-  const std::uint32_t common = std::min(na, nt);
-  for (std::uint32_t k = 0; k < common; ++k) {
-    const std::size_t ja = a.first[i] + k;
-    const std::size_t jt = t.first[i] + k;
-    if (a.mesh_id[ja] != t.mesh_id[jt] || a.prim_id[ja] != t.prim_id[jt]) return k;
+  if (na != t.first[i + 1] - t.first[i]) return false;
+  for (std::uint32_t k = 0; k < na; ++k) {
+    const std::size_t ja = a.first[i] + k, jt = t.first[i] + k;
+    if (a.mesh_id[ja] != t.mesh_id[jt] || a.prim_id[ja] != t.prim_id[jt]) return false;
   }
-  return na == nt ? -1 : static_cast<std::ptrdiff_t>(common);
+  return true;
 }
 
-detail::Hit EntryAt(const SurfaceLists& l, std::size_t i, std::ptrdiff_t k) {
-  const std::size_t j = l.first[i] + static_cast<std::size_t>(k);
-  if (j >= l.first[i + 1]) return {};
-  return {l.mesh_id[j], l.prim_id[j]};
-}
+// One sample's two lists, as hits, and where each entry of the A-buffer's
+// sits in the truth's (-1: not there).
+struct SampleLists {
+  std::vector<detail::Hit> a, t;
+  std::vector<int> in_t;
+  bool Paired(const detail::Hit& h, const std::vector<detail::Hit>& other) const {
+    return std::any_of(other.begin(), other.end(),
+                       [&](const detail::Hit& o) { return o.mesh == h.mesh && o.prim == h.prim; });
+  }
+};
+
+// Classifies a sample whose lists differ (docs/verification.md, "The
+// A-buffer against the transparency truth"): every entry one list has and
+// the other lacks, and every pair of shared entries in the other order, is
+// explained or not; the sample takes the worst class.
+class SampleClassifier {
+ public:
+  SampleClassifier(const SurfaceLists& a, const SurfaceLists& t, const scene::Scene& scene,
+                   const RenderOptions& options, detail::TriangleCache& cache)
+      : a_(a), t_(t), scene_(scene), options_(options), cache_(cache) {}
+
+  SampleClass Classify(std::size_t i) {
+    Load(i);
+    const glm::dvec2 s = Position(i);
+    SampleClass worst = SampleClass::kAgree;
+    // Entries of one side only, each explained by the best of: a coverage
+    // difference (an edge) or a tie with the far plane; the other side
+    // seeing another surface there instead (an edge of either, or a depth
+    // tie: ClassifyMismatch of the two); or being hidden on the other side
+    // by a surface that side ends on and this one lacks (explained as that
+    // surface is).
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<detail::Hit>& mine = side == 0 ? lists_.a : lists_.t;
+      const std::vector<detail::Hit>& other = side == 0 ? lists_.t : lists_.a;
+      for (const detail::Hit& h : mine) {
+        if (lists_.Paired(h, other)) continue;
+        SampleClass c = Alone(side, h, s);
+        for (const detail::Hit& v : other) {
+          if (c == SampleClass::kEdge) break;
+          if (lists_.Paired(v, mine)) continue;
+          c = std::min(c, side == 0 ? detail::ClassifyMismatch(cache_, options_, s, h, v)
+                                    : detail::ClassifyMismatch(cache_, options_, s, v, h));
+        }
+        if (c == SampleClass::kUnexplained && !other.empty() && Opaque(other.back()) &&
+            !lists_.Paired(other.back(), mine) && Behind(h, other.back(), s)) {
+          c = Alone(1 - side, other.back(), s);
+        }
+        worst = std::max(worst, c);
+      }
+    }
+    // Shared entries in the other order: a depth tie, or under the zmin
+    // order the pixel's order where their intervals overlap.
+    for (std::size_t x = 0; x < lists_.a.size(); ++x) {
+      if (lists_.in_t[x] < 0) continue;
+      for (std::size_t y = x + 1; y < lists_.a.size(); ++y) {
+        if (lists_.in_t[y] < 0 || lists_.in_t[y] > lists_.in_t[x]) continue;
+        SampleClass c = detail::ClassifyMismatch(cache_, options_, s, lists_.a[x], lists_.a[y]);
+        if (c == SampleClass::kUnexplained && options_.abuffer_order == ABufferOrder::kZmin &&
+            IntervalsOverlap(i, lists_.a[x], lists_.a[y])) {
+          c = SampleClass::kPixelOrder;
+        }
+        worst = std::max(worst, c);
+      }
+    }
+    return worst == SampleClass::kAgree ? SampleClass::kUnexplained : worst;
+  }
+
+ private:
+  void Load(std::size_t i) {
+    lists_.a.clear();
+    lists_.t.clear();
+    lists_.in_t.clear();
+    for (std::uint32_t j = a_.first[i]; j < a_.first[i + 1]; ++j) {
+      lists_.a.push_back({a_.mesh_id[j], a_.prim_id[j]});
+    }
+    for (std::uint32_t j = t_.first[i]; j < t_.first[i + 1]; ++j) {
+      lists_.t.push_back({t_.mesh_id[j], t_.prim_id[j]});
+    }
+    for (const detail::Hit& h : lists_.a) {
+      int at = -1;
+      for (std::size_t k = 0; k < lists_.t.size() && at < 0; ++k) {
+        if (lists_.t[k].mesh == h.mesh && lists_.t[k].prim == h.prim) at = static_cast<int>(k);
+      }
+      lists_.in_t.push_back(at);
+    }
+  }
+
+  glm::dvec2 Position(std::size_t i) const {
+    const std::size_t count = a_.pattern.offsets.size(), pixel = i / count;
+    return glm::dvec2(static_cast<double>(pixel % a_.width),
+                      static_cast<double>(pixel / a_.width)) +
+           a_.pattern.offsets[i % count];
+  }
+
+  // A surface only one side sees (side 0: the A-buffer).
+  SampleClass Alone(int side, const detail::Hit& h, glm::dvec2 s) {
+    return side == 0 ? detail::ClassifyMismatch(cache_, options_, s, h, {})
+                     : detail::ClassifyMismatch(cache_, options_, s, {}, h);
+  }
+
+  bool Opaque(const detail::Hit& h) const {
+    return scene_.instances[h.mesh].material.opacity >= 1.0f;
+  }
+
+  // Whether h's plane lies behind `front`'s at s (exact window depths).
+  bool Behind(const detail::Hit& h, const detail::Hit& front, glm::dvec2 s) {
+    const double dh = cache_.WindowDepthAt(cache_.Get(h.mesh, h.prim), s);
+    const double df = cache_.WindowDepthAt(cache_.Get(front.mesh, front.prim), s);
+    if (!std::isfinite(dh) || !std::isfinite(df)) return false;
+    return options_.depth == DepthFormat::kF32Reversed ? df > dh : df < dh;
+  }
+
+  // Whether the exact depths of x and y over the samples of sample i's pixel
+  // where the A-buffer has them overlap (the zmin order's proof).
+  bool IntervalsOverlap(std::size_t i, const detail::Hit& x, const detail::Hit& y) {
+    const std::size_t count = a_.pattern.offsets.size(), first = i / count * count;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    const detail::Hit hits[2] = {x, y};
+    for (std::size_t k = first; k < first + count; ++k) {
+      for (std::uint32_t j = a_.first[k]; j < a_.first[k + 1]; ++j) {
+        for (int h = 0; h < 2; ++h) {
+          if (a_.mesh_id[j] != hits[h].mesh || a_.prim_id[j] != hits[h].prim) continue;
+          const double d =
+              cache_.WindowDepthAt(cache_.Get(hits[h].mesh, hits[h].prim), Position(k));
+          if (!std::isfinite(d)) continue;
+          lo[h] = std::min(lo[h], d);
+          hi[h] = std::max(hi[h], d);
+        }
+      }
+    }
+    return lo[0] <= hi[1] && lo[1] <= hi[0];
+  }
+
+  const SurfaceLists& a_;
+  const SurfaceLists& t_;
+  const scene::Scene& scene_;
+  const RenderOptions& options_;
+  detail::TriangleCache& cache_;
+  SampleLists lists_;
+};
 
 // Classifies every sample; returns per pixel the number of differing samples.
 std::vector<int> CompareCoverage(const SurfaceLists& a, const SurfaceLists& t,
@@ -116,19 +250,16 @@ std::vector<int> CompareCoverage(const SurfaceLists& a, const SurfaceLists& t,
   report.classes.assign(n, SampleClass::kAgree);
   std::vector<int> differing(n / count, 0);
   detail::TriangleCache cache(scene, options.depth);
+  SampleClassifier classifier(a, t, scene, options, cache);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::ptrdiff_t k = FirstDifference(a, t, i);
+    const bool differs = !SameList(a, t, i);
     const std::size_t pixel = i / count;
-    if (k >= 0) ++differing[pixel];
+    if (differs) ++differing[pixel];
     const bool approximated = !a.approximated.empty() && a.approximated[pixel] != 0;
-    if (k >= 0 && approximated) {
+    if (differs && approximated) {
       ++out.approximated_samples;
-    } else if (k >= 0) {
-      const int x = static_cast<int>(pixel % a.width);
-      const int y = static_cast<int>(pixel / a.width);
-      const glm::dvec2 s = glm::dvec2(x, y) + a.pattern.offsets[i % count];
-      report.classes[i] = detail::ClassifyMismatch(cache, options, s, EntryAt(a, i, k),
-                                                   EntryAt(t, i, k));
+    } else if (differs) {
+      report.classes[i] = classifier.Classify(i);
     }
     detail::CountClass(report.classes[i], report);
   }

@@ -137,9 +137,9 @@ Image ErrorImage(const Report& report, const VisibilityBuffer& buffer) {
   // Linear RGBA per class; agree is dark grey where a surface is seen.
   const glm::vec4 kEmpty(0.0f, 0.0f, 0.0f, 1.0f);
   const glm::vec4 kSeen(0.1f, 0.1f, 0.1f, 1.0f);
-  const glm::vec4 kColours[] = {kSeen, glm::vec4(1.0f, 1.0f, 0.0f, 1.0f),
-                                glm::vec4(0.0f, 0.0f, 1.0f, 1.0f),
-                                glm::vec4(1.0f, 0.0f, 0.0f, 1.0f)};
+  const glm::vec4 kColours[] = {
+      kSeen, glm::vec4(1.0f, 1.0f, 0.0f, 1.0f), glm::vec4(0.0f, 0.0f, 1.0f, 1.0f),
+      glm::vec4(1.0f, 0.0f, 1.0f, 1.0f), glm::vec4(1.0f, 0.0f, 0.0f, 1.0f)};
   Image image;
   image.width = buffer.width;
   image.height = buffer.height;

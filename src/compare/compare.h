@@ -17,6 +17,9 @@ enum class SampleClass : std::uint8_t {
   kEdge,         ///< within the vertex-snapping band of an edge of either triangle
   kDepthTie,     ///< both surfaces (or the one seen and the far plane) within
                  ///< the depth format's resolution here
+  kPixelOrder,   ///< A-buffer, zmin order: two surfaces composited in the pixel's
+                 ///< order, not the sample's, where their depth intervals over
+                 ///< the pixel overlap (docs/verification.md)
   kUnexplained,  ///< a bug
 };
 
@@ -25,6 +28,7 @@ struct Report {
   std::int64_t agree = 0;
   std::int64_t edge = 0;
   std::int64_t depth_tie = 0;
+  std::int64_t pixel_order = 0;
   std::int64_t unexplained = 0;
   /// Depth error |raster - truth| in window-depth units over samples where
   /// both hit the same primitive.
@@ -42,7 +46,8 @@ Report CompareBuffers(const VisibilityBuffer& raster, const VisibilityBuffer& tr
                       const scene::Scene& scene, const RenderOptions& options);
 
 /// One colour per pixel: agree black/grey, edge yellow, depth tie blue,
-/// unexplained red (the worst class among the pixel's samples wins).
+/// pixel order magenta, unexplained red (the worst class among the pixel's
+/// samples wins).
 Image ErrorImage(const Report& report, const VisibilityBuffer& buffer);
 
 // ---------------------------------------------------------------------------

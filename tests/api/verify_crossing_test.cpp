@@ -2,9 +2,12 @@
 // truth: a scanned mesh's folds in front of an opaque sphere, a soup of
 // crossing triangles with a sphere, two interpenetrating shells and two
 // near-coincident layers of one mesh, at 1 to 64 samples. The default
-// (exact) order verifies with 0 unexplained samples; the zmin order, which
-// sorts a pixel by one depth per fragment, does not on the same scenes (so
-// they do exercise the crossings).
+// (exact) order verifies with 0 unexplained samples and no sample in the
+// wrong order; the zmin order, which sorts a pixel by one depth per
+// fragment, composites some samples in the pixel's order instead, and
+// verify proves each of those an instance of it (pixel_order: the two
+// surfaces' depth intervals over the pixel overlap), so these scenes do
+// exercise the crossings.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -121,18 +124,21 @@ TEST(Api, CrossingTransparentSurfacesVerifyWithTheExactOrder) {
       {"layers", Layers(96, 54, glm::normalize(glm::dvec3(0.3, 0.8, 0.5))), {4, 16}},
       {"poles", Layers(96, 54, glm::dvec3(0.0, 1.0, 0.0)), {4, 16}}};
   for (const Case& c : cases) {
-    std::int64_t zmin_unexplained = 0;
+    std::int64_t pixel_order = 0;
     for (int samples : c.samples) {
       const std::string what = std::string(c.name) + " x" + std::to_string(samples);
       const api::Verification exact = VerifyWith(c.scene, samples, ABufferOrder::kExact);
       EXPECT_EQ(exact.report.unexplained, 0) << what << ": edge " << exact.report.edge;
+      EXPECT_EQ(exact.report.pixel_order, 0) << what;
       EXPECT_EQ(exact.abuffer->report.approximated_pixels, 0) << what;
       if (samples > 1) {
         EXPECT_GT(exact.raster.stats.counts.at("abuffer.crossing_pixels"), 0) << what;
       }
-      zmin_unexplained += VerifyWith(c.scene, samples, ABufferOrder::kZmin).report.unexplained;
+      const api::Verification zmin = VerifyWith(c.scene, samples, ABufferOrder::kZmin);
+      EXPECT_EQ(zmin.report.unexplained, 0) << what << " (zmin)";
+      pixel_order += zmin.report.pixel_order;
     }
-    EXPECT_GT(zmin_unexplained, 0) << c.name;
+    EXPECT_GT(pixel_order, 0) << c.name;
   }
 }
 

@@ -55,6 +55,9 @@ inline void CountClass(SampleClass c, Report& report) {
     case SampleClass::kAgree: ++report.agree; break;
     case SampleClass::kEdge: ++report.edge; break;
     case SampleClass::kDepthTie: ++report.depth_tie; break;
+    case SampleClass::kPixelOrder:
+      ++report.pixel_order;
+      break;
     case SampleClass::kUnexplained: ++report.unexplained; break;
   }
 }
