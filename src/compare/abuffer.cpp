@@ -34,6 +34,10 @@ void ValidateLists(const SurfaceLists& l, const scene::Scene& scene, const std::
     Fail(kWhere, "the " + name + " lists' offsets do not index their " +
                      std::to_string(l.mesh_id.size()) + " entries in order");
   }
+  if (!l.merged_depth.empty() && l.merged_depth.size() != l.mesh_id.size()) {
+    Fail(kWhere, "the " + name + " lists have " + std::to_string(l.merged_depth.size()) +
+                     " merge depths for " + std::to_string(l.mesh_id.size()) + " entries");
+  }
   if (!l.approximated.empty() && l.approximated.size() != pixels) {
     Fail(kWhere, "the " + name + " lists flag " + std::to_string(l.approximated.size()) +
                      " pixels as approximated or not, for " + std::to_string(pixels) + " pixels");
@@ -119,9 +123,27 @@ class SampleClassifier {
                    const RenderOptions& options, detail::TriangleCache& cache)
       : a_(a), t_(t), scene_(scene), options_(options), cache_(cache) {}
 
-  SampleClass Classify(std::size_t i) {
+  /// The class of sample i, whose lists differ. In an approximated pixel
+  /// only the part of each list in front of the sample's first merged
+  /// fragment is compared: the A-buffer's entries before it, and of the
+  /// truth's those entries and the surfaces nearer than that fragment's
+  /// nearest depth by more than the format can tell apart (every surface
+  /// merged into it is at or behind that depth at its covered samples, so
+  /// none of those was merged away); kAgree when those parts agree.
+  SampleClass Classify(std::size_t i, bool approximated) {
     Load(i);
     const glm::dvec2 s = Position(i);
+    if (approximated) {
+      KeepFrontOfMerge(i, s);
+      if (lists_.a.size() == lists_.t.size() &&
+          std::equal(lists_.a.begin(), lists_.a.end(), lists_.t.begin(),
+                     [](const detail::Hit& x, const detail::Hit& y) {
+                       return x.mesh == y.mesh && x.prim == y.prim;
+                     })) {
+        return SampleClass::kAgree;
+      }
+    }
+    Pair();
     SampleClass worst = SampleClass::kAgree;
     // Entries of one side only, each explained by the best of: a coverage
     // difference (an edge) or a tie with the far plane; the other side
@@ -169,13 +191,39 @@ class SampleClassifier {
   void Load(std::size_t i) {
     lists_.a.clear();
     lists_.t.clear();
-    lists_.in_t.clear();
     for (std::uint32_t j = a_.first[i]; j < a_.first[i + 1]; ++j) {
       lists_.a.push_back({a_.mesh_id[j], a_.prim_id[j]});
     }
     for (std::uint32_t j = t_.first[i]; j < t_.first[i + 1]; ++j) {
       lists_.t.push_back({t_.mesh_id[j], t_.prim_id[j]});
     }
+  }
+
+  // Approximated pixels: both lists cut in front of sample i's first merged
+  // fragment (see Classify).
+  void KeepFrontOfMerge(std::size_t i, glm::dvec2 s) {
+    if (a_.merged_depth.empty()) return;
+    std::size_t m = 0;
+    while (m < lists_.a.size() && std::isnan(a_.merged_depth[a_.first[i] + m])) ++m;
+    if (m == lists_.a.size()) return;
+    const double limit = a_.merged_depth[a_.first[i] + m];
+    const double tolerance = detail::DepthTieTolerance(options_.depth, limit);
+    const bool reversed = options_.depth == DepthFormat::kF32Reversed;
+    lists_.a.resize(m);
+    std::vector<detail::Hit> kept;
+    for (const detail::Hit& h : lists_.t) {
+      const double d = cache_.WindowDepthAt(cache_.Get(h.mesh, h.prim), s);
+      if (lists_.Paired(h, lists_.a) ||
+          (reversed ? d > limit + tolerance : d < limit - tolerance)) {
+        kept.push_back(h);
+      }
+    }
+    lists_.t = std::move(kept);
+  }
+
+  // Where each of the A-buffer's entries sits in the truth's list.
+  void Pair() {
+    lists_.in_t.clear();
     for (const detail::Hit& h : lists_.a) {
       int at = -1;
       for (std::size_t k = 0; k < lists_.t.size() && at < 0; ++k) {
@@ -256,10 +304,9 @@ std::vector<int> CompareCoverage(const SurfaceLists& a, const SurfaceLists& t,
     const std::size_t pixel = i / count;
     if (differs) ++differing[pixel];
     const bool approximated = !a.approximated.empty() && a.approximated[pixel] != 0;
-    if (differs && approximated) {
-      ++out.approximated_samples;
-    } else if (differs) {
-      report.classes[i] = classifier.Classify(i);
+    if (differs) {
+      out.approximated_samples += approximated ? 1 : 0;
+      report.classes[i] = classifier.Classify(i, approximated);
     }
     detail::CountClass(report.classes[i], report);
   }
@@ -325,6 +372,7 @@ SurfaceLists ListsOfFragments(const FragmentBuffer& b) {
         const Fragment& f = b.fragments[j];
         l.mesh_id.push_back(f.mesh_id);
         l.prim_id.push_back(f.prim_id);
+        l.merged_depth.push_back(f.merged ? f.depth : std::nanf(""));
         if (f.alpha >= 1.0f) break;
       }
       l.first.push_back(static_cast<std::uint32_t>(l.mesh_id.size()));

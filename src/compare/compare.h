@@ -67,12 +67,17 @@ struct SurfaceLists {
   std::vector<std::uint32_t> mesh_id;
   std::vector<std::uint32_t> prim_id;
   std::vector<std::uint8_t> approximated;
+  /// Per entry (A-buffer lists only, else empty): for an entry of a merged
+  /// fragment (Fragment::merged) that fragment's nearest depth, else NaN.
+  std::vector<float> merged_depth;
   std::size_t num_samples() const { return first.empty() ? 0 : first.size() - 1; }
 };
 
 /// The lists an A-buffer's fragments give each sample: the fragments whose
-/// coverage has the sample's bit, in list order, up to the first opaque one
-/// (alpha >= 1: the resolve stops there). Throws Error for a malformed buffer.
+/// coverage has the sample's bit, in the order the sample composites them
+/// (FragmentBuffer::SampleOrder), up to the first opaque one (alpha >= 1:
+/// the resolve stops there), with merged_depth. Throws Error for a malformed
+/// buffer.
 SurfaceLists ListsOfFragments(const FragmentBuffer& fragments);
 
 /// The two resolved images and what bounds one sample's colour: every
@@ -84,9 +89,10 @@ struct ResolvedPair {
 };
 
 struct ABufferReport {
-  /// Samples whose lists differ, classified by their first difference
-  /// (edge, depth tie, unexplained); samples of approximated pixels are
-  /// left out of the classes (agree) and counted below. No depth error.
+  /// Samples whose lists differ, classified entry by entry (edge, depth
+  /// tie, pixel order, unexplained); in approximated pixels only the part
+  /// of each list in front of its first merged fragment is classified
+  /// (docs/verification.md), the rest counted below. No depth error.
   Report coverage;
   std::int64_t pixels = 0;
   std::int64_t approximated_pixels = 0;

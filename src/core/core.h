@@ -182,7 +182,11 @@ struct Fragment {
   std::uint64_t coverage = 0;  ///< bit s: pattern sample s is covered and visible
   float alpha = 1.0f;          ///< material opacity (1: opaque)
   float b1 = 0.0f, b2 = 0.0f;  ///< perspective-correct barycentrics at the lowest set bit
+  /// 1: the fragment stands for two surfaces or more that an overflowing
+  /// list merged (its ids are the nearer's); in the record's padding.
+  std::uint32_t merged = 0;
 };
+static_assert(sizeof(Fragment) == 40, "a fragment is 40 bytes");
 
 /// Per-pixel fragment lists of an A-buffer frame, CSR style: pixel p's
 /// fragments are fragments[first[p] .. first[p + 1]), front to back (by

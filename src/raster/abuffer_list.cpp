@@ -72,6 +72,7 @@ void MergeFragment(DepthFormat format, Fragment& a, const Fragment& b) {
     out.b2 = front.b2;
     out.alpha = 1.0f - (1.0f - a.alpha) * (1.0f - b.alpha);
   }
+  out.merged = same ? (a.merged | b.merged) : 1;
   a = out;
 }
 

@@ -370,6 +370,7 @@ class FastRun : public ABufferRun {
     f.prim_id = surface.prim_id;
     f.coverage = p.front.front;
     f.alpha = surface.alpha;
+    f.merged = 0;
     StoreBary(t, PointOf(sc_, p.px, p.py, std::countr_zero(p.front.front)), f);
   }
 

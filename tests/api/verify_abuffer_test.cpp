@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include "api/api.h"
+#include "compare/compare.h"
+#include "truth/truth.h"
 
 namespace tessera {
 namespace {
@@ -102,6 +104,48 @@ TEST(Api, OverflowingPixelsAreReportedAsApproximated) {
   EXPECT_EQ(r.colour_bound_exceeded, 0);
   const nlohmann::json j = api::ReportJson(v, s, o);
   EXPECT_EQ(j.at("abuffer").at("approximated_pixels").get<std::int64_t>(), r.approximated_pixels);
+}
+
+// The bound on approximated pixels is a check, not a pass: with the first
+// fragment of every approximated pixel that is not itself a merge renamed
+// to a triangle of the far side of its shell, their samples become
+// unexplained.
+TEST(Api, ApproximatedPixelsAreCheckedInFrontOfTheirMerge) {
+  const scene::Scene s = MiniGlass();
+  RenderOptions o = ABuffer(8);
+  o.abuffer_budget = 2;
+  const api::Verification v = api::Verify(s, o);
+  ASSERT_TRUE(v.abuffer.has_value() && v.raster.fragments.has_value());
+  FragmentBuffer bad = *v.raster.fragments;
+  int renamed = 0;
+  for (std::size_t p = 0; p < bad.num_pixels(); ++p) {
+    if (!bad.approximated[p] || bad.first[p] == bad.first[p + 1]) continue;
+    Fragment& f = bad.fragments[bad.first[p]];
+    if (f.merged) continue;
+    f.prim_id = (f.prim_id + s.meshes[0].num_triangles() / 2) % s.meshes[0].num_triangles();
+    ++renamed;
+  }
+  ASSERT_GT(renamed, 10);
+  Stats stats;
+  truth::Tracer tracer(s, o, stats);
+  truth::LayerBuffer layers;
+  tracer.TraceLayers(api::PatternOf(o), false, layers, stats);
+  compare::SurfaceLists truth_lists;
+  truth_lists.width = layers.width;
+  truth_lists.height = layers.height;
+  truth_lists.pattern = layers.pattern;
+  truth_lists.depth_format = layers.depth_format;
+  truth_lists.first = layers.first;
+  truth_lists.mesh_id = layers.mesh_id;
+  truth_lists.prim_id = layers.prim_id;
+  const compare::ResolvedPair images{&v.abuffer->abuffer_image, &v.abuffer->truth_image,
+                                     v.abuffer->colour_max};
+  const compare::ABufferReport good = compare::CompareABuffer(
+      compare::ListsOfFragments(*v.raster.fragments), truth_lists, images, s, o);
+  EXPECT_EQ(good.coverage.unexplained, 0);
+  const compare::ABufferReport r =
+      compare::CompareABuffer(compare::ListsOfFragments(bad), truth_lists, images, s, o);
+  EXPECT_GT(r.coverage.unexplained, renamed);
 }
 
 TEST(Api, ABufferVerifyRejectsOtherMethods) {

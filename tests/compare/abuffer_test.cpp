@@ -218,7 +218,18 @@ TEST(CompareABuffer, ApproximatedPixelsAreCountedApart) {
   Lists lists = c.lists;
   lists[i].pop_back();
   FragmentBuffer b = AsFragments(c, lists);
-  b.approximated[b.PixelIndex(20, 15)] = 1;
+  const std::size_t p = b.PixelIndex(20, 15);
+  b.approximated[p] = 1;
+  // The sample's deepest fragment left stands for the surface dropped
+  // behind it (an overflow merge): only what lies in front of it is compared.
+  std::uint32_t last = b.first[p + 1];
+  for (std::uint32_t j = b.first[p]; j < b.first[p + 1]; ++j) {
+    if (b.fragments[j].coverage >> 2 & 1) last = j;
+  }
+  ASSERT_LT(last, b.first[p + 1]);
+  const compare::ABufferReport unmarked = CompareCase(c, b, Resolve(c, lists));
+  EXPECT_EQ(unmarked.coverage.unexplained, 1);  // no merge: the flag alone excuses nothing
+  b.fragments[last].merged = 1;
   const compare::ABufferReport r = CompareCase(c, b, Resolve(c, lists));
   EXPECT_EQ(r.coverage.unexplained, 0);
   EXPECT_EQ(r.coverage.agree, r.coverage.samples);

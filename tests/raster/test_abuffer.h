@@ -102,6 +102,7 @@ inline void ExpectSameLists(const FragmentBuffer& a, const FragmentBuffer& b,
     ASSERT_EQ(std::bit_cast<std::uint32_t>(x.alpha), std::bit_cast<std::uint32_t>(y.alpha)) << what;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b1), std::bit_cast<std::uint32_t>(y.b1)) << what;
     ASSERT_EQ(std::bit_cast<std::uint32_t>(x.b2), std::bit_cast<std::uint32_t>(y.b2)) << what;
+    ASSERT_EQ(x.merged, y.merged) << what << " fragment " << i;
   }
   // The exact order's per-sample depths of crossing pixels, likewise.
   ASSERT_EQ(a.crossing_pixels, b.crossing_pixels) << what;
