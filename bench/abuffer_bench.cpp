@@ -10,13 +10,13 @@
 // run, fragment insertions per second (and per core second of the tile
 // stage's CPU time); label = SIMD target.
 #include <benchmark/benchmark.h>
-
 #include <time.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "api/api.h"
@@ -53,7 +53,20 @@ const scene::Scene& Workload(const std::string& name) {
     if (n == name) return s;
   }
   scene::Scene s;
-  if (name == "glass") {
+  if (name == "glass_cross") {
+    // Two transparent shells that interpenetrate (alpha 0.5 and 0.6), of
+    // sphere_100k: surfaces cross inside pixels along their intersection.
+    s.meshes.push_back(scene::GenerateWorkload("sphere_100k"));
+    for (const auto& [x, scale, opacity] :
+         {std::tuple{-0.35, 0.8, 0.5f}, std::tuple{0.4, 0.7, 0.6f}}) {
+      scene::Instance instance;
+      instance.model = glm::dmat4(scale);
+      instance.model[3] = glm::dvec4(x, 0.0, 0.0, 1.0);
+      instance.material.color = {0.5f, 0.7f, 0.9f};
+      instance.material.opacity = opacity;
+      s.instances.push_back(instance);
+    }
+  } else if (name == "glass") {
     // WORKLOADS.md: sphere_100k inside three nested shells of alpha 0.3.
     s.meshes.push_back(scene::GenerateWorkload("sphere_100k"));
     for (double scale : {1.0, 1.2, 1.4, 1.6}) {
@@ -78,7 +91,15 @@ const scene::Scene& Workload(const std::string& name) {
   return cache.back().second;
 }
 
-enum class Kind { kABuffer, kMsaa, kSupersample };
+// kABufferZmin: the A-buffer under --abuffer-order zmin, the exact order's
+// baseline (the other A-buffer cases run the default, exact).
+enum class Kind { kABuffer, kMsaa, kSupersample, kABufferZmin };
+
+bool IsABuffer(Kind kind) { return kind == Kind::kABuffer || kind == Kind::kABufferZmin; }
+
+ABufferOrder OrderOf(Kind kind) {
+  return kind == Kind::kABufferZmin ? ABufferOrder::kZmin : ABufferOrder::kExact;
+}
 
 // Supersampling grid of n samples: kx × ky with kx >= ky.
 void Grid(int n, int& kx, int& ky) {
@@ -151,10 +172,11 @@ ErrorCounters MeasureError(Kind kind, const scene::Scene& base, int samples, int
   options.method = Method::kABuffer;
   options.samples = kind == Kind::kSupersample ? 1 : samples;
   options.abuffer_budget = budget;
+  options.abuffer_order = OrderOf(kind);
   const shade::Shading flat = shade::Shading::kFlat;
   const api::Verification v = api::VerifyABuffer(s, options, flat);
   ErrorCounters e;
-  if (kind == Kind::kABuffer) {
+  if (IsABuffer(kind)) {
     const compare::Report& r = v.abuffer->report.coverage;
     e.coverage = r.samples ? 1.0 - static_cast<double>(r.agree) / r.samples : 0.0;
     ImageError(v.abuffer->abuffer_image, v.abuffer->truth_image, e);
@@ -182,7 +204,7 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
   const int z_samples = kind == Kind::kMsaa ? samples : 1;
   const double z_bytes = static_cast<double>(s.width) * s.height * z_samples * kZBytesPerSample;
   const double available = bench::AvailableMemoryBytes();
-  if (kind != Kind::kABuffer && available > 0 && z_bytes > kZBufferShareOfAvailable * available) {
+  if (!IsABuffer(kind) && available > 0 && z_bytes > kZBufferShareOfAvailable * available) {
     char why[128];
     std::snprintf(why, sizeof why, "z-buffer of %.2f GB skipped: %.1f GB of memory available",
                   z_bytes / 1e9, available / 1e9);
@@ -190,8 +212,9 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
     return;
   }
   RenderOptions options;
-  options.method = kind == Kind::kABuffer ? Method::kABuffer : Method::kZBuffer;
+  options.method = IsABuffer(kind) ? Method::kABuffer : Method::kZBuffer;
   options.samples = kind == Kind::kSupersample ? 1 : samples;
+  options.abuffer_order = OrderOf(kind);
   options.abuffer_budget = 32;  // the command line's default (cli.h): glass does not overflow
   const api::Renderer renderer(options);
   const shade::ShadeOptions shading{shade::Shading::kFlat, {}, 0};
@@ -238,6 +261,10 @@ void BM_AntiAlias(benchmark::State& state, Kind kind, const std::string& name, i
         static_cast<double>(c.at("abuffer.memory.worst_pixel_bytes"));
     state.counters["fragments"] = static_cast<double>(c.at("abuffer.fragments"));
     state.counters["overflow_pixels"] = static_cast<double>(c.at("abuffer.overflow_pixels"));
+    // The exact order's per-sample depths (docs/abuffer.md).
+    state.counters["crossing_pixels"] = static_cast<double>(c.at("abuffer.crossing_pixels"));
+    state.counters["samples_ordered"] = static_cast<double>(c.at("abuffer.samples_ordered"));
+    state.counters["crossing_bytes"] = static_cast<double>(c.at("abuffer.memory.crossing_bytes"));
     state.counters["insertions_per_s"] = benchmark::Counter(
         static_cast<double>(c.at("abuffer.insertions")) * n, benchmark::Counter::kIsRate);
     // Per core: the insertions happen in the tile stage, on every thread;
@@ -283,6 +310,20 @@ void Register() {
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
       }
+    }
+  }
+  // The exact order against zmin, at 16 samples, in one run (with
+  // --benchmark_enable_random_interleaving their repetitions alternate): on
+  // glass (no surface crosses another in a pixel) what the crossing test
+  // costs, on glass_cross what ordering its crossing pixels per sample costs.
+  for (const std::string name : {"glass", "glass_cross"}) {
+    for (Kind k : {Kind::kABuffer, Kind::kABufferZmin}) {
+      const std::string label =
+          std::string(k == Kind::kABuffer ? "BM_OrderExact/" : "BM_OrderZmin/") + name +
+          "/samples:16";
+      benchmark::RegisterBenchmark(label.c_str(), BM_AntiAlias, k, name, 16)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
     }
   }
 }

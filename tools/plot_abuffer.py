@@ -20,8 +20,10 @@ import bench_data as bd  # noqa: E402
 
 NAME = re.compile(r"BM_(\w+)/(\w+)/samples:(\d+)")
 METHODS = {"ZBuffer": "z-buffer", "ABuffer": "A-buffer", "Msaa": "MSAA z-buffer",
-           "Supersample": "supersampled z-buffer"}
-SCENES = ["glass", "sphere_1m", "soup_1m"]
+           "Supersample": "supersampled z-buffer", "OrderExact": "A-buffer (order run)",
+           "OrderZmin": "A-buffer, zmin order (order run)"}
+SCENES = ["glass", "glass_cross", "sphere_1m", "soup_1m"]
+PLOT_SCENES = ["glass", "sphere_1m", "soup_1m"]
 
 
 def load(bench_dir):
@@ -133,14 +135,43 @@ def targets(rows):
     return out
 
 
+def order_section(rows):
+    """The exact per-sample order against zmin (issue 17): frame time, and
+    what the exact order keeps for its crossing pixels."""
+    out = ["| scene | exact frame ms | zmin frame ms | exact / zmin | crossing pixels |"
+           " samples ordered per sample | per-sample depths MB | coverage error % exact / zmin |",
+           "|" + "---|" * 8]
+    found = []
+    for scene in ("glass", "glass_cross"):
+        e, z = rows.get((scene, "OrderExact", 16)), rows.get((scene, "OrderZmin", 16))
+        if not e or not z or "skipped" in e or "skipped" in z:
+            continue
+        ratio = e["real_time"] / z["real_time"]
+        found.append((scene, ratio))
+        out.append("| " + " | ".join([
+            scene, fmt(e["real_time"]), fmt(z["real_time"]), f"{ratio:.3f}",
+            fmt(e.get("crossing_pixels"), 0), fmt(e.get("samples_ordered"), 0),
+            fmt(e.get("crossing_bytes", 0) / 1e6, 2),
+            f"{100.0 * e.get('coverage_error', 0.0):.3f} / "
+            f"{100.0 * z.get('coverage_error', 0.0):.3f}"]) + " |")
+    if not found:
+        return ["- (the order cases did not run)"]
+    notes = []
+    for scene, ratio in found:
+        if scene == "glass":
+            notes.append(f"- glass, exact order / zmin at 16 samples: **{ratio:.3f}×** "
+                         f"[target ≤ 1.03×: {'met' if ratio <= 1.03 else 'not met'}]")
+    return notes + [""] + out
+
+
 def plot(rows, out_path, caption):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(SCENES), figsize=(15, 5))
+    fig, axes = plt.subplots(1, len(PLOT_SCENES), figsize=(15, 5))
     styles = {"ABuffer": "o-", "Msaa": "s--", "Supersample": "^:", "ZBuffer": "kx"}
-    for ax, scene in zip(axes, SCENES):
+    for ax, scene in zip(axes, PLOT_SCENES):
         for method, style in styles.items():
             pts = sorted((k[2], r) for k, r in rows.items()
                          if k[0] == scene and k[1] == method and "skipped" not in r
@@ -213,6 +244,13 @@ def main(argv):
                         for s in SCENES if any(k[0] == s for k in rows)),
               "", "## Targets (issue 5)", ""]
     lines += targets(rows) or ["- (the cases the targets need did not run)"]
+    lines += ["", "## Exact per-sample order against zmin (issue 17)", "",
+              "A sample composites its surfaces in its own depth order wherever a pixel's "
+              "fragments overlap in depth (`--abuffer-order exact`, the default); zmin sorts a "
+              "pixel by one depth per fragment (Carpenter's). glass has nested shells that "
+              "never cross (what the crossing test costs); glass_cross two shells that "
+              "interpenetrate.", ""]
+    lines += order_section(rows)
     lines += ["", "## Every case", ""] + table(rows)
     lines += ["", "![error versus time](abuffer.png)", ""]
     out_dir = argv[2]

@@ -90,9 +90,13 @@ CrossingCounts OrderCrossingPixels(const SampleContext& context,
       const Fragment& f = list[j];
       twice |= seen & f.coverage;
       seen |= f.coverage;
-      if (!Crosses(out.depth_format, list, n, j)) {
-        // Apart in depth from every fragment it shares a sample with: any
+      if (f.merged || !Crosses(out.depth_format, list, n, j)) {
+        // Apart in depth from every fragment it shares a sample with, any
         // key inside its interval orders it right at each of its samples.
+        // A merged fragment (an overflowing list) stands for several
+        // surfaces at or behind its nearest depth: that depth keys it, so
+        // that it sorts no later than any of them (compare checks such a
+        // pixel in front of its first merged fragment only).
         for (std::uint64_t m = f.coverage; m != 0; m &= m - 1) depth[std::countr_zero(m)] = f.depth;
         continue;
       }

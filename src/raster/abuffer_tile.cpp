@@ -559,10 +559,10 @@ void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferSc
 }
 
 std::uint8_t ListFlags(const ABufferContext& context, const PixelList& list) {
-  if (list.approximated) return kListApproximated;
+  const std::uint8_t approximated = list.approximated ? kListApproximated : 0;
   const bool crossing = context.exact_order && IsCrossingList(context.sample->format, list.slots,
                                                               static_cast<std::size_t>(list.count));
-  return crossing ? kListCrossing : 0;
+  return approximated | (crossing ? kListCrossing : 0);
 }
 
 void CopyOutLists(const ABufferContext& context, const TileRect& tile, ABufferScratch& scratch,

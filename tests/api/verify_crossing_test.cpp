@@ -101,12 +101,12 @@ scene::Scene Layers(int width, int height, const glm::dvec3& axis) {
   return s;
 }
 
-api::Verification VerifyWith(const scene::Scene& s, int samples, ABufferOrder order) {
+api::Verification VerifyWith(const scene::Scene& s, int samples, ABufferOrder order, int budget) {
   RenderOptions o;
   o.method = Method::kABuffer;
   o.samples = samples;
   o.abuffer_order = order;
-  o.abuffer_budget = 128;
+  o.abuffer_budget = budget;
   return api::Verify(s, o);
 }
 
@@ -114,6 +114,7 @@ struct Case {
   const char* name;
   scene::Scene scene;
   std::vector<int> samples;
+  int budget = 128;  ///< 8: some pixels overflow, and are checked in front of their merge
 };
 
 TEST(Api, CrossingTransparentSurfacesVerifyWithTheExactOrder) {
@@ -122,19 +123,24 @@ TEST(Api, CrossingTransparentSurfacesVerifyWithTheExactOrder) {
       {"soup", Soup(160, 100), {1, 4, 16, 64}},
       {"shells", Shells(96, 54), {4, 16, 64}},
       {"layers", Layers(96, 54, glm::normalize(glm::dvec3(0.3, 0.8, 0.5))), {4, 16}},
-      {"poles", Layers(96, 54, glm::dvec3(0.0, 1.0, 0.0)), {4, 16}}};
+      {"poles", Layers(96, 54, glm::dvec3(0.0, 1.0, 0.0)), {4, 16}},
+      {"soup, budget 8", Soup(160, 100), {16, 64}, 8}};
   for (const Case& c : cases) {
     std::int64_t pixel_order = 0;
     for (int samples : c.samples) {
       const std::string what = std::string(c.name) + " x" + std::to_string(samples);
-      const api::Verification exact = VerifyWith(c.scene, samples, ABufferOrder::kExact);
+      const api::Verification exact = VerifyWith(c.scene, samples, ABufferOrder::kExact, c.budget);
       EXPECT_EQ(exact.report.unexplained, 0) << what << ": edge " << exact.report.edge;
       EXPECT_EQ(exact.report.pixel_order, 0) << what;
-      EXPECT_EQ(exact.abuffer->report.approximated_pixels, 0) << what;
+      if (c.budget < 128) {
+        EXPECT_GT(exact.abuffer->report.approximated_pixels, 0) << what;
+      } else {
+        EXPECT_EQ(exact.abuffer->report.approximated_pixels, 0) << what;
+      }
       if (samples > 1) {
         EXPECT_GT(exact.raster.stats.counts.at("abuffer.crossing_pixels"), 0) << what;
       }
-      const api::Verification zmin = VerifyWith(c.scene, samples, ABufferOrder::kZmin);
+      const api::Verification zmin = VerifyWith(c.scene, samples, ABufferOrder::kZmin, c.budget);
       EXPECT_EQ(zmin.report.unexplained, 0) << what << " (zmin)";
       pixel_order += zmin.report.pixel_order;
     }

@@ -115,7 +115,7 @@ TEST(ABufferOrder, ExactOrderKeepsTheListsAndAddsOnlyCrossingPixels) {
     for (std::size_t p = 0; p < exact.num_pixels(); ++p) {
       const std::vector<Fragment> list(exact.fragments.begin() + exact.first[p],
                                        exact.fragments.begin() + exact.first[p + 1]);
-      if (!exact.approximated[p] && PairwiseCrossing(exact.depth_format, list)) {
+      if (PairwiseCrossing(exact.depth_format, list)) {
         expected.push_back(static_cast<std::uint32_t>(p));
       }
     }

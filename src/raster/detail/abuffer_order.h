@@ -30,8 +30,8 @@ struct TriangleRun {
 /// makes it a crossing pixel: two fragments covering a common sample whose
 /// depth intervals [depth_far, depth] overlap or touch, so that some
 /// sample's own order may differ from the list's. A list with a NaN depth
-/// never does (its order is the list's); nor, by the caller, does an
-/// approximated one. Inline: the tile stage asks it of every list.
+/// never does (its order is the list's). Inline: the tile stage asks it of
+/// every list.
 ///
 /// A sweep in list order (nearest depth first): fragment i can overlap a
 /// later j only while j begins no farther than i's depth_far, and once a
@@ -42,6 +42,16 @@ struct TriangleRun {
 template <bool kReversed>
 bool IsCrossingList(const Fragment* f, std::size_t n) {
   const auto closer = [](float a, float b) { return kReversed ? a > b : a < b; };
+  // First, without branches: whether any fragment begins no farther than
+  // the farthest depth of those before it, which a crossing needs; the
+  // interiors of nested surfaces never do, and skip the sweep.
+  float farthest = f[0].depth_far;
+  bool touch = false;
+  for (std::size_t j = 1; j < n; ++j) {
+    touch |= !closer(farthest, f[j].depth);
+    farthest = closer(farthest, f[j].depth_far) ? f[j].depth_far : farthest;
+  }
+  if (!touch) return false;
   constexpr int kMaxActive = 16;
   std::uint32_t active[kMaxActive];
   int count = 0;
