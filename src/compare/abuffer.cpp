@@ -108,8 +108,7 @@ struct SampleLists {
   std::vector<detail::Hit> a, t;
   std::vector<int> in_t;
   bool Paired(const detail::Hit& h, const std::vector<detail::Hit>& other) const {
-    return std::any_of(other.begin(), other.end(),
-                       [&](const detail::Hit& o) { return o.mesh == h.mesh && o.prim == h.prim; });
+    return std::find(other.begin(), other.end(), h) != other.end();
   }
 };
 
@@ -135,13 +134,7 @@ class SampleClassifier {
     const glm::dvec2 s = Position(i);
     if (approximated) {
       KeepFrontOfMerge(i, s);
-      if (lists_.a.size() == lists_.t.size() &&
-          std::equal(lists_.a.begin(), lists_.a.end(), lists_.t.begin(),
-                     [](const detail::Hit& x, const detail::Hit& y) {
-                       return x.mesh == y.mesh && x.prim == y.prim;
-                     })) {
-        return SampleClass::kAgree;
-      }
+      if (lists_.a == lists_.t) return SampleClass::kAgree;
     }
     Pair();
     SampleClass worst = SampleClass::kAgree;
@@ -225,11 +218,8 @@ class SampleClassifier {
   void Pair() {
     lists_.in_t.clear();
     for (const detail::Hit& h : lists_.a) {
-      int at = -1;
-      for (std::size_t k = 0; k < lists_.t.size() && at < 0; ++k) {
-        if (lists_.t[k].mesh == h.mesh && lists_.t[k].prim == h.prim) at = static_cast<int>(k);
-      }
-      lists_.in_t.push_back(at);
+      const auto at = std::find(lists_.t.begin(), lists_.t.end(), h);
+      lists_.in_t.push_back(at == lists_.t.end() ? -1 : static_cast<int>(at - lists_.t.begin()));
     }
   }
 

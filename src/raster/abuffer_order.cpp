@@ -7,11 +7,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <array>
 #include <bit>
 #include <utility>
 
-#include "raster/detail/abuffer.h"
 #include "raster/detail/fixed.h"
 
 namespace tessera::raster::detail {
@@ -54,12 +52,8 @@ const RasterTriangle* CoveringRecord(const Records& r, std::int64_t sx, std::int
 // Whether fragment j of a pixel's list (n fragments) shares a sample with
 // another whose depth interval overlaps or touches its own.
 bool Crosses(DepthFormat format, const Fragment* list, std::size_t n, std::size_t j) {
-  const Fragment& f = list[j];
   for (std::size_t i = 0; i < n; ++i) {
-    if (i == j || (list[i].coverage & f.coverage) == 0) continue;
-    const Fragment& a = i < j ? list[i] : f;  // a before b in the list
-    const Fragment& b = i < j ? f : list[i];
-    if (!Closer(format, a.depth_far, b.depth)) return true;
+    if (i != j && TouchingPair(format, list[std::min(i, j)], list[std::max(i, j)])) return true;
   }
   return false;
 }

@@ -124,15 +124,16 @@ std::size_t TiledWorkspace::bytes() const {
                   m.views.capacity() * sizeof(ChunkView) +
                   m.tile_counts.capacity() * sizeof(TileCounts) + m.cleared.capacity();
   for (const std::vector<TileSpan>& spans : m.spans) n += spans.capacity() * sizeof(TileSpan);
-  const auto window_bytes = [](const VertexWindow& w) {
-    return w.clip.x.capacity() * 4 * sizeof(double) + w.clip.outcode.capacity() * 4 +
-           w.screen.fx.capacity() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) +
-           w.used.capacity();
+  const auto clip_bytes = [](const ClipSpaceVertices& c) {
+    return c.x.capacity() * 4 * sizeof(double) + c.outcode.capacity() * 4;
   };
-  for (const VertexWindow& w : m.windows) n += window_bytes(w);
+  for (const VertexWindow& w : m.windows) {
+    n += clip_bytes(w.clip) +
+         w.screen.fx.capacity() * (2 * sizeof(std::int64_t) + 4 * sizeof(double)) +
+         w.used.capacity();
+  }
   for (const MeshVertices& v : m.mesh_vertices) {
-    n += v.clip.x.capacity() * 4 * sizeof(double) + v.clip.outcode.capacity() * 4 +
-         v.records.capacity() * sizeof(ScreenRecord);
+    n += clip_bytes(v.clip) + v.records.capacity() * sizeof(ScreenRecord);
   }
   for (const ChunkState& c : m.states) {
     // Compact records in a record page are counted with the page.
@@ -208,7 +209,8 @@ void ComposeMatrices(Frame& f) {
 // Chunks of an instance whose windows are sampled to tell whether its index
 // order is local (a shuffled mesh is non-local in nearly every chunk).
 constexpr std::size_t kSampledChunks = 8;
-// The most vertices the vertex pass holds for a frame (100 bytes each); an
+// The most vertices the vertex pass holds for a frame (68 bytes each: clip
+// position and outcode, and the screen record); an
 // instance beyond that gets a slot per corner in its chunks' windows.
 constexpr std::size_t kVertexPassMaxVertices = std::size_t{1} << 23;
 // Vertices per task of the vertex pass.

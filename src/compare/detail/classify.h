@@ -42,6 +42,7 @@ struct Hit {
   std::uint32_t mesh = kNoHit;
   std::uint32_t prim = kNoHit;
   bool valid() const { return mesh != kNoHit; }
+  friend bool operator==(const Hit&, const Hit&) = default;
 };
 
 /// Classifies a mismatching sample at screen position `s`: edge before

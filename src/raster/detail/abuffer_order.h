@@ -33,6 +33,18 @@ struct TriangleRun {
 /// never does (its order is the list's). Inline: the tile stage asks it of
 /// every list.
 ///
+/// Whether fragments a and b (a before b in a list) share a sample and have
+/// overlapping or touching depth intervals: b begins no farther than a's
+/// depth_far.
+template <bool kReversed>
+bool TouchingPair(const Fragment& a, const Fragment& b) {
+  const bool a_ends_nearer = kReversed ? a.depth_far > b.depth : a.depth_far < b.depth;
+  return (a.coverage & b.coverage) != 0 && !a_ends_nearer;
+}
+inline bool TouchingPair(DepthFormat format, const Fragment& a, const Fragment& b) {
+  return format == DepthFormat::kF32Reversed ? TouchingPair<true>(a, b) : TouchingPair<false>(a, b);
+}
+
 /// A sweep in list order (nearest depth first): fragment i can overlap a
 /// later j only while j begins no farther than i's depth_far, and once a
 /// fragment begins farther every later one does too, so the earlier
@@ -73,7 +85,7 @@ bool IsCrossingList(const Fragment* f, std::size_t n) {
       // remains is decided pairwise.
       for (std::size_t k = j; k < n && !crossing; ++k) {
         for (std::size_t i = 0; i < k && !crossing; ++i) {
-          crossing = (f[i].coverage & f[k].coverage) != 0 && !closer(f[i].depth_far, f[k].depth);
+          crossing = TouchingPair<kReversed>(f[i], f[k]);
         }
       }
       break;
@@ -104,12 +116,12 @@ struct CrossingCounts {
 };
 
 /// Fills the per-sample depths of a gathered frame's crossing pixels (whose
-/// indices, ascending, the gather put in out.crossing_pixels): each by
-/// SampleDepth of the
-/// fragment's triangle (the piece of it that covers the sample), the bits
-/// the tile stage compared. `runs` are the frame's chunks in submission
-/// order. Runs in the caller's task arena; the result does not depend on
-/// its thread count.
+/// indices, ascending, the gather put in out.crossing_pixels): for a
+/// fragment that crosses another, SampleDepth of its triangle (the piece of
+/// it that covers the sample), the bits the tile stage compared; for one
+/// apart from the others, or merged, its nearest depth at each covered
+/// sample. `runs` are the frame's chunks in submission order. Runs in the caller's task arena; the
+/// result does not depend on its thread count.
 CrossingCounts OrderCrossingPixels(const SampleContext& context,
                                    const std::vector<TriangleRun>& runs, FragmentBuffer& out);
 

@@ -502,9 +502,9 @@ using PacketSetup = void (*)(const SetupContext& context, const CornerArrays& sc
 PacketSetup PacketSetupFor(std::int64_t target);
 
 /// Where SetupTriangles' loop reads a batch's corners: the mesh's index
-/// buffer, and per slot of the batch's vertex window its outcode
-/// and cached screen position; slot =
-/// index - base, or 3 · (t - begin) + k with a slot per corner.
+/// buffer, and per slot of the batch's vertex window its outcode and cached
+/// screen position; slot = index - base, or 3 · (t - begin) + k with a slot
+/// per corner.
 struct PacketSource {
   const std::uint32_t* indices = nullptr;
   std::size_t num_vertices = 0;
