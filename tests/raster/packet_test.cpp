@@ -26,6 +26,7 @@ namespace tessera::raster {
 namespace {
 
 using testing::Camera90;
+using testing::ShuffleVertices;
 
 void ExpectSameBatch(const detail::SetupBatch& scalar, const detail::SetupBatch& packet,
                      const std::string& what) {
@@ -257,21 +258,6 @@ scene::Mesh RandomScene(std::mt19937_64& rng, int n) {
     testing::AddTriangle(m, p[0], p[1], p[2]);
   }
   return m;
-}
-
-// The same triangles with their vertices stored in a random order.
-scene::Mesh ShuffleVertices(const scene::Mesh& m, std::mt19937_64& rng) {
-  std::vector<std::uint32_t> order(m.x.size());
-  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::shuffle(order.begin(), order.end(), rng);
-  scene::Mesh out = m;
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    out.x[order[i]] = m.x[i];
-    out.y[order[i]] = m.y[i];
-    out.z[order[i]] = m.z[i];
-  }
-  for (std::uint32_t& id : out.indices) id = order[id];
-  return out;
 }
 
 TEST(RasterPacket, IndexRangeMatchesTheScalarLoopOnEveryTarget) {

@@ -4,20 +4,21 @@
 // edge band (how far snapping may move a projected edge).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 #include <limits>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
-
-#include <glm/glm.hpp>
-#include <gtest/gtest.h>
-#include <glm/gtc/matrix_transform.hpp>
 
 #include "core/core.h"
 #include "raster/raster.h"
@@ -96,6 +97,22 @@ inline Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& opti
 inline Stats ExpectTiledMatches(const scene::Scene& s, const RenderOptions& options,
                                 const SamplePattern& pattern) {
   return ExpectTiledMatches(s, options, RenderReference(s, options, pattern));
+}
+
+/// The same triangles with their vertices stored in a random order (the
+/// indices remapped), so that no batch's index window is local.
+inline scene::Mesh ShuffleVertices(const scene::Mesh& m, std::mt19937_64& rng) {
+  std::vector<std::uint32_t> order(m.x.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  scene::Mesh out = m;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    out.x[order[i]] = m.x[i];
+    out.y[order[i]] = m.y[i];
+    out.z[order[i]] = m.z[i];
+  }
+  for (std::uint32_t& id : out.indices) id = order[id];
+  return out;
 }
 
 /// The raster tests' camera: at the origin looking down -z, 90° vertical

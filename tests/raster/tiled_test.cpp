@@ -3,18 +3,16 @@
 // triangle counters for every thread count, tile size, depth format,
 // sub-pixel precision, cull set, front face and sample pattern, on random
 // soups and on the canonical scenes; and the same errors for bad input.
-#include <gtest/gtest.h>
-
-#include <algorithm>
 #include <bit>
 #include <filesystem>
 #include <functional>
 #include <limits>
-#include <numeric>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "raster/raster.h"
 #include "raster/test_oracle.h"
@@ -186,18 +184,9 @@ TEST(RasterTiled, EverySimdTargetMatchesTheReference) {
 // once (vertices.pass), and the frame must still be the reference's.
 TEST(RasterTiled, VertexPassMatchesReference) {
   scene::Scene s = RandomSoup(31, 9000, 0.6, 150, 90);
-  scene::Mesh& mesh = s.meshes[0];
-  std::vector<std::uint32_t> perm(mesh.num_vertices());
-  std::iota(perm.begin(), perm.end(), 0u);
-  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(5));
-  scene::Mesh moved = mesh;
-  for (std::size_t v = 0; v < perm.size(); ++v) {
-    moved.x[perm[v]] = mesh.x[v];
-    moved.y[perm[v]] = mesh.y[v];
-    moved.z[perm[v]] = mesh.z[v];
-  }
-  for (std::uint32_t& i : moved.indices) i = perm[i];
-  mesh = moved;
+  std::mt19937_64 rng(5);
+  s.meshes[0] = testing::ShuffleVertices(s.meshes[0], rng);
+  const scene::Mesh& mesh = s.meshes[0];
   for (int threads : {1, 2, 3}) {
     for (int tile : {16, 64}) {
       SCOPED_TRACE("threads " + std::to_string(threads) + " tile " + std::to_string(tile));
