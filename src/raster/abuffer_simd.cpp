@@ -15,9 +15,11 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <limits>
 
 #include "raster/detail/abuffer.h"
 #include "raster/detail/abuffer_lanes-inl.h"
+#include "raster/detail/abuffer_order.h"
 #include "raster/detail/fixed.h"
 #include "raster/detail/simd.h"
 
@@ -268,6 +270,62 @@ void OpaqueRectSimd(const OpaqueRect& r) {
   }
 }
 
+// Whether samples [first, first + lanes) of list f[0, n) may hold a
+// crossing (CrossingRow): a lane keeps the farthest end of the earlier
+// fragments covering its sample, +inf while there is none, so that a
+// fragment whose nearest depth is +inf (or a NaN anywhere) may be named
+// without crossing; the caller asks IsCrossingList of the few named. Under
+// kReversed nearer is larger, so the farthest end is the least depth_far;
+// otherwise every depth is negated, which mirrors the comparisons exactly.
+using DS = hn::ScalableTag<float>;  // the crossing test's lanes: one per sample
+
+template <bool kReversed>
+HWY_INLINE bool MayCross(const Fragment* f, std::size_t n, int first) {
+  const DS df;
+  const hn::RebindToUnsigned<DS> du;
+  const auto lane_bit = hn::Shl(hn::Set(du, 1u), hn::Iota(du, 0));
+  auto farthest = hn::Set(df, std::numeric_limits<float>::infinity());
+  auto hit = hn::FirstN(df, 0);
+  for (std::size_t j = 0; j < n; ++j) {
+    hn::Mask<DS> covers;
+    if constexpr (hn::MaxLanes(DS()) >= 8) {  // whole bytes of the word: one mask load
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(&f[j].coverage);
+      covers = hn::LoadMaskBits(df, bytes + first / 8);
+    } else {
+      const auto bits = static_cast<std::uint32_t>(f[j].coverage >> first);
+      covers = hn::RebindMask(df, hn::TestBit(hn::Set(du, bits), lane_bit));
+    }
+    const auto nearest = hn::Set(df, kReversed ? f[j].depth : -f[j].depth);
+    const auto far = hn::Set(df, kReversed ? f[j].depth_far : -f[j].depth_far);
+    hit = hn::Or(hit, hn::And(covers, hn::Le(farthest, nearest)));
+    farthest = hn::IfThenElse(covers, hn::Min(farthest, far), farthest);
+  }
+  return !hn::AllFalse(df, hit);
+}
+
+template <bool kReversed>
+HWY_INLINE void CrossingRowOfOrder(const CrossingRow& row) {
+  const int lanes = static_cast<int>(hn::Lanes(DS()));
+  for (int k = 0; k < row.count; ++k) {
+    const Fragment* f = row.lists[k].slots;
+    const auto n = static_cast<std::size_t>(row.lists[k].count);
+    if (n < 2) continue;
+    bool named = false;
+    for (int first = 0; first < row.samples && !named; first += lanes) {
+      named = MayCross<kReversed>(f, n, first);
+    }
+    if (named && IsCrossingList<kReversed>(f, n)) row.flags[k] |= kListCrossing;
+  }
+}
+
+void CrossingRowSimd(const CrossingRow& row) {
+  if (row.reversed) {
+    CrossingRowOfOrder<true>(row);
+  } else {
+    CrossingRowOfOrder<false>(row);
+  }
+}
+
 std::int64_t MaskCompiledTarget() { return HWY_TARGET; }
 
 }  // namespace HWY_NAMESPACE
@@ -283,6 +341,7 @@ HWY_EXPORT(DepthTestSimd);
 HWY_EXPORT(DepthsSimd);
 HWY_EXPORT(FrontSamplesSimd);
 HWY_EXPORT(OpaqueRectSimd);
+HWY_EXPORT(CrossingRowSimd);
 
 MaskKernel ChooseMaskKernel(std::int64_t target, const std::string& where) {
   const std::size_t index = TableIndex(target);
@@ -302,11 +361,10 @@ DepthKernel ChooseDepthKernel(std::int64_t target, const std::string& where) {
     Fail(where, std::string("the A-buffer depth kernel has no code for SIMD target ") +
                     hwy::TargetName(target));
   }
-  return DepthKernel{HWY_DISPATCH_TABLE(DepthTestSimd)[index],
-                     HWY_DISPATCH_TABLE(DepthsSimd)[index],
-                     HWY_DISPATCH_TABLE(FrontSamplesSimd)[index],
-                     ChooseFrontBlockKernel(target, where),
-                     HWY_DISPATCH_TABLE(OpaqueRectSimd)[index]};
+  return DepthKernel{
+      HWY_DISPATCH_TABLE(DepthTestSimd)[index],    HWY_DISPATCH_TABLE(DepthsSimd)[index],
+      HWY_DISPATCH_TABLE(FrontSamplesSimd)[index], ChooseFrontBlockKernel(target, where),
+      HWY_DISPATCH_TABLE(OpaqueRectSimd)[index],   HWY_DISPATCH_TABLE(CrossingRowSimd)[index]};
 }
 
 void FillSampleOffsets(const SampleContext& context, SampleOffsets& offsets) {

@@ -504,10 +504,10 @@ void EmitRow(const ABufferContext& context, const TileRect& tile, const TileRect
     const PixelList& list = lists[k];
     const auto count = static_cast<std::size_t>(list.count);
     result.counts[first + k] = static_cast<std::uint32_t>(count);
-    result.approximated[first + k] = ListFlags(context, list);
     std::copy_n(list.slots, count, out + written);
     written += count;
   }
+  ListFlags(context, lists, area.width(), result.approximated.data() + first);
 }
 
 }  // namespace
@@ -558,11 +558,12 @@ void PrepareScratch(const ABufferContext& context, std::size_t pixels, ABufferSc
   s.masks.resize(kBlockPx);
 }
 
-std::uint8_t ListFlags(const ABufferContext& context, const PixelList& list) {
-  const std::uint8_t approximated = list.approximated ? kListApproximated : 0;
-  const bool crossing = context.exact_order && IsCrossingList(context.sample->format, list.slots,
-                                                              static_cast<std::size_t>(list.count));
-  return approximated | (crossing ? kListCrossing : 0);
+void ListFlags(const ABufferContext& context, const PixelList* lists, int count,
+               std::uint8_t* flags) {
+  for (int k = 0; k < count; ++k) flags[k] = lists[k].approximated ? kListApproximated : 0;
+  if (!context.exact_order) return;
+  context.depth.crossing_row({lists, count, static_cast<int>(context.sample->sample_x->size()),
+                              context.sample->format == DepthFormat::kF32Reversed, flags});
 }
 
 void CopyOutLists(const ABufferContext& context, const TileRect& tile, ABufferScratch& scratch,
@@ -579,9 +580,9 @@ void CopyOutLists(const ABufferContext& context, const TileRect& tile, ABufferSc
       result.run_starts[p / tile.width()] = static_cast<std::uint32_t>(total);
     }
     result.counts[p] = static_cast<std::uint32_t>(list.count);
-    result.approximated[p] = ListFlags(context, list);
     total += static_cast<std::size_t>(list.count);
   }
+  ListFlags(context, scratch.lists.data(), static_cast<int>(pixels), result.approximated.data());
   Fragment* out = scratch.arena.Reserve(total);
   result.fragments = out;
   for (std::size_t p = 0; p < pixels; ++p) {

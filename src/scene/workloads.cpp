@@ -19,10 +19,10 @@ namespace detail {
 namespace {
 
 constexpr const char* kWorkloads[] = {
-    "cube",          "sphere_100k", "sphere_1m",  "sphere_4m",    "soup_1m",
+    "cube",          "sphere_100k", "sphere_1m",    "sphere_4m",       "soup_1m",
     "terrain_2m",    "terrain_8m",  "terrain_134m", "spheres_overlap", "glass",
-    "bunny",         "near_far_1e9", "far_offset", "slivers",      "near_crossing",
-    "guard_band",    "coplanar",    "degenerate"};
+    "glass_cross",   "bunny",       "near_far_1e9", "far_offset",      "slivers",
+    "near_crossing", "guard_band",  "coplanar",     "degenerate"};
 
 const char* kBunnyFile = "scenes/meshes/bunny.ply";
 
@@ -183,6 +183,11 @@ WorkloadScene DescribeWorkload(const std::string& name) {
     for (double r : {1.2, 1.4, 1.6}) {
       scene.parts.push_back(Part("sphere", 100000, Scale(r), kGlass, 0.3f));
     }
+  } else if (name == "glass_cross") {
+    // Two transparent shells that interpenetrate: surfaces cross inside
+    // pixels along their intersection curve (the A-buffer's per-sample order).
+    scene.parts = {Part("sphere", 100000, Translate(-0.35, 0.0, 0.0) * Scale(0.8), kGlass, 0.5f),
+                   Part("sphere", 100000, Translate(0.4, 0.0, 0.0) * Scale(0.7), kGlass, 0.6f)};
   } else if (name == "bunny") {
     // The scan spans about [-0.5, 0.5]; scaled by 1.6 it fills the canonical view.
     WorkloadPart part;

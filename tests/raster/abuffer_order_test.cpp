@@ -17,6 +17,7 @@
 
 #include "raster/detail/abuffer.h"
 #include "raster/detail/abuffer_tile.h"
+#include "raster/detail/simd.h"
 #include "raster/raster.h"
 #include "raster/test_abuffer.h"
 #include "shade/shade.h"
@@ -43,28 +44,40 @@ bool PairwiseCrossing(DepthFormat format, const std::vector<Fragment>& list) {
   return crossing;
 }
 
+// The tile stage's test is each target's crossing kernel (CrossingRow),
+// and IsCrossingList its scalar reference: both must equal the definition.
 TEST(ABufferOrder, CrossingTestEqualsItsPairwiseDefinition) {
   std::mt19937_64 rng(17);
+  std::vector<detail::DepthKernel> kernels;
+  for (const std::int64_t target : detail::AvailableTargets()) {
+    kernels.push_back(detail::ChooseDepthKernel(target, "test"));
+  }
   int crossing = 0, apart = 0;
   for (int trial = 0; trial < 20000; ++trial) {
     const DepthFormat format = trial % 2 ? DepthFormat::kF32Reversed : DepthFormat::kF32;
+    const bool reversed = format == DepthFormat::kF32Reversed;
     // Up to 40 fragments (more than the sweep keeps active at once), depths
-    // on a coarse grid so that intervals touch, coverage over 4 to 64
-    // samples, now and then a NaN.
+    // on a coarse grid so that intervals touch, coverage over 1 to 64
+    // samples (whole vectors of every target and parts of them), now and
+    // then a NaN or an infinite depth.
     const int n = 1 + static_cast<int>(rng() % (trial % 10 == 0 ? 40 : 8));
-    const int samples = 4 << (rng() % 5);
+    const int samples = trial % 7 == 0 ? 1 + static_cast<int>(rng() % 64) : 4 << (rng() % 5);
     const std::uint64_t full = samples == 64 ? ~0ull : (1ull << samples) - 1;
     std::vector<Fragment> list(static_cast<std::size_t>(n));
     for (Fragment& f : list) {
       const float a = static_cast<float>(rng() % 32) / 32.0f;
       const float b = a + static_cast<float>(rng() % 4) / 32.0f;
-      const bool reversed = format == DepthFormat::kF32Reversed;
       f.depth = reversed ? b : a;  // the nearer end
       f.depth_far = reversed ? a : b;
       f.coverage = rng() % 3 == 0 ? full : (rng() & full) | (1ull << (rng() % samples));
       f.mesh_id = static_cast<std::uint32_t>(rng() % 3);
       f.prim_id = static_cast<std::uint32_t>(rng() % 100);
       if (rng() % 500 == 0) f.depth_far = std::nanf("");
+      if (rng() % 300 == 0) {  // an end at infinity, the interval still in order
+        const float nearest_inf = reversed ? HUGE_VALF : -HUGE_VALF;
+        (rng() % 2 ? f.depth : f.depth_far) = rng() % 2 ? nearest_inf : -nearest_inf;
+        if (DepthCloser(format, f.depth_far, f.depth)) std::swap(f.depth, f.depth_far);
+      }
     }
     // The list's order, as the tile stage leaves it (NaN lists unsorted).
     if (std::none_of(list.begin(), list.end(),
@@ -76,6 +89,17 @@ TEST(ABufferOrder, CrossingTestEqualsItsPairwiseDefinition) {
     const bool expected = PairwiseCrossing(format, list);
     ASSERT_EQ(detail::IsCrossingList(format, list.data(), list.size()), expected)
         << "trial " << trial;
+    // Each kernel, on a row of three: this list between two that are not
+    // crossing (empty, and one fragment), with flags that must be kept.
+    const detail::PixelList lists[3] = {{nullptr, 0}, {list.data(), n}, {list.data(), 1}};
+    for (std::size_t k = 0; k < kernels.size(); ++k) {
+      std::uint8_t flags[3] = {detail::kListApproximated, 0, 0};
+      kernels[k].crossing_row({lists, 3, samples, reversed, flags});
+      const std::uint8_t want = expected ? detail::kListCrossing : 0;
+      ASSERT_EQ(flags[0], detail::kListApproximated) << "trial " << trial << " kernel " << k;
+      ASSERT_EQ(flags[1], want) << "trial " << trial << " kernel " << k;
+      ASSERT_EQ(flags[2], 0) << "trial " << trial << " kernel " << k;
+    }
     (expected ? crossing : apart) += 1;
   }
   EXPECT_GT(crossing, 2000);

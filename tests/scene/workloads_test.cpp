@@ -16,8 +16,8 @@ TEST(SceneWorkloads, NamesAreTheCanonicalSet) {
   const std::vector<std::string> names = WorkloadNames();
   for (const char* expected :
        {"cube", "sphere_100k", "sphere_1m", "sphere_4m", "soup_1m", "terrain_2m", "terrain_8m",
-        "terrain_134m", "spheres_overlap", "glass", "bunny", "near_far_1e9", "far_offset",
-        "slivers", "near_crossing", "guard_band", "coplanar", "degenerate"}) {
+        "terrain_134m", "spheres_overlap", "glass", "glass_cross", "bunny", "near_far_1e9",
+        "far_offset", "slivers", "near_crossing", "guard_band", "coplanar", "degenerate"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
     EXPECT_TRUE(std::filesystem::exists(kScenes / (std::string(expected) + ".json")))
         << expected;
@@ -27,8 +27,9 @@ TEST(SceneWorkloads, NamesAreTheCanonicalSet) {
 }
 
 TEST(SceneWorkloads, SmallSceneFilesBakeToTheirWorkloadMesh) {
-  for (const char* name : {"cube", "sphere_100k", "spheres_overlap", "glass", "near_far_1e9",
-                           "far_offset", "slivers", "near_crossing", "guard_band", "coplanar"}) {
+  for (const char* name :
+       {"cube", "sphere_100k", "spheres_overlap", "glass", "glass_cross", "near_far_1e9",
+        "far_offset", "slivers", "near_crossing", "guard_band", "coplanar"}) {
     SCOPED_TRACE(name);
     testing::ExpectSceneMatchesWorkload(kScenes, name);
   }

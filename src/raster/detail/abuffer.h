@@ -183,12 +183,28 @@ struct OpaqueRect {
 };
 using OpaqueRectFn = void (*)(const OpaqueRect& rect);
 
+/// The crossing test of a row of finished lists: flags[k] |= kListCrossing
+/// (abuffer_order.h) exactly when IsCrossingList says lists[k] is crossing.
+/// Per sample rather than per pair: a lane keeps the farthest end of the
+/// earlier fragments that cover its sample, and a fragment crosses one of
+/// them when it begins no farther than that at a sample it covers.
+struct PixelList;
+struct CrossingRow {
+  const PixelList* lists = nullptr;
+  int count = 0;
+  int samples = 0;  ///< coverage bits in use (1 to 64)
+  bool reversed = false;
+  std::uint8_t* flags = nullptr;
+};
+using CrossingRowFn = void (*)(const CrossingRow& row);
+
 struct DepthKernel {
   DepthTestFn test = nullptr;
   DepthsFn depths = nullptr;
   FrontFn front = nullptr;
   FrontBlockFn front_block = nullptr;
   OpaqueRectFn opaque_rect = nullptr;
+  CrossingRowFn crossing_row = nullptr;
 };
 
 /// The depth kernels of a Highway target bit (as ChooseMaskKernel).

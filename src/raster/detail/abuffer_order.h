@@ -30,8 +30,9 @@ struct TriangleRun {
 /// makes it a crossing pixel: two fragments covering a common sample whose
 /// depth intervals [depth_far, depth] overlap or touch, so that some
 /// sample's own order may differ from the list's. A list with a NaN depth
-/// never does (its order is the list's). Inline: the tile stage asks it of
-/// every list.
+/// never does (its order is the list's). The scalar reference of the tile
+/// stage's kernel (CrossingRow), which also asks it of the few lists that
+/// kernel names.
 ///
 /// Whether fragments a and b (a before b in a list) share a sample and have
 /// overlapping or touching depth intervals: b begins no farther than a's

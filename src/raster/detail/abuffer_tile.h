@@ -53,9 +53,10 @@ struct ABufferContext {
   bool exact_order = true;
 };
 
-/// A finished list's flag byte in a tile result (kListApproximated,
-/// kListCrossing).
-std::uint8_t ListFlags(const ABufferContext& context, const PixelList& list);
+/// The flag bytes in a tile result (kListApproximated, kListCrossing) of
+/// `count` finished lists.
+void ListFlags(const ABufferContext& context, const PixelList* lists, int count,
+               std::uint8_t* flags);
 
 /// Asks the kernel to back the whole 2 MiB pages inside [data, data + bytes)
 /// with transparent huge pages before they are first touched (advice only:
