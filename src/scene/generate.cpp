@@ -1,6 +1,7 @@
 // Procedural meshes behind the scene file's "generate" object and the
 // canonical workloads: cube, plane, UV sphere, triangle soup, terrain
-// heightfield, slivers and degenerate triangles. All are deterministic: the
+// heightfield, slivers, thin interpenetrating sticks and degenerate
+// triangles. All are deterministic: the
 // random kinds draw from SplitMix64 seeded by the spec, the others from none.
 #include <algorithm>
 #include <cmath>
@@ -19,11 +20,14 @@ struct KindInfo {
   bool random;               ///< draws from the seed
   double vertices_per_tri;   ///< for the memory estimate
 };
-constexpr KindInfo kKinds[] = {
-    {"cube", 12, false, 1.0},       {"plane", 2, false, 2.0},
-    {"sphere", 100000, false, 0.5}, {"soup", 1000000, true, 3.0},
-    {"terrain", 2 * 1024 * 1024, false, 0.5}, {"slivers", 10000, true, 3.0},
-    {"degenerate", 1000, true, 3.0}};
+constexpr KindInfo kKinds[] = {{"cube", 12, false, 1.0},
+                               {"plane", 2, false, 2.0},
+                               {"sphere", 100000, false, 0.5},
+                               {"soup", 1000000, true, 3.0},
+                               {"terrain", 2 * 1024 * 1024, false, 0.5},
+                               {"slivers", 10000, true, 3.0},
+                               {"degenerate", 1000, true, 3.0},
+                               {"sticks", 1200, true, 0.67}};
 
 const KindInfo* FindKind(const std::string& name) {
   for (const KindInfo& k : kKinds) {
@@ -252,6 +256,75 @@ Mesh Slivers(std::int64_t triangles, std::uint64_t seed) {
   return m;
 }
 
+// One thin box from a to b (cross-section 2·half_w × 2·half_h, turned by
+// `twist` about its axis): 8 vertices, 12 triangles, faces outward.
+void ThinBox(Mesh& m, const glm::dvec3& a, const glm::dvec3& b, double half_w, double half_h,
+             double twist) {
+  const glm::dvec3 axis = glm::normalize(b - a);
+  const glm::dvec3 up = std::abs(axis.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
+  const glm::dvec3 s0 = glm::normalize(glm::cross(axis, up)), u0 = glm::cross(s0, axis);
+  const glm::dvec3 s = std::cos(twist) * s0 + std::sin(twist) * u0;
+  const glm::dvec3 u = -std::sin(twist) * s0 + std::cos(twist) * u0;
+  const auto base = static_cast<std::uint32_t>(m.num_vertices());
+  constexpr int kCorner[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  for (const glm::dvec3& end : {a, b}) {
+    for (const auto& c : kCorner) {
+      const glm::dvec3 p = end + (c[0] * half_w) * s + (c[1] * half_h) * u;
+      Push(m, p.x, p.y, p.z);
+    }
+  }
+  const auto quad = [&](int i, int j, int k, int l) {
+    Tri(m, base + i, base + j, base + k);
+    Tri(m, base + i, base + k, base + l);
+  };
+  quad(0, 3, 2, 1);  // the end at a
+  quad(4, 5, 6, 7);  // the end at b
+  for (int k = 0; k < 4; ++k) quad(k, (k + 1) % 4, 4 + (k + 1) % 4, 4 + k);
+}
+
+// Sticks: the traits of thin-legged models (a spider, a chair, a plant):
+// groups of eight legs, each a chain of three thin boxes from the group's
+// centre, every box running 4% past its joints so that neighbours
+// interpenetrate at a small bend (their faces near-parallel there), the
+// legs crossing each other at the centre. A group is about 1 unit across,
+// a box 0.01-0.03 thick; the groups stand on a square grid 1.2 apart.
+Mesh Sticks(std::int64_t triangles, std::uint64_t seed) {
+  SplitMix64 rng(seed);
+  Mesh m;
+  const auto boxes = static_cast<std::size_t>(std::max<std::int64_t>(1, triangles / 12));
+  Reserve(m, 8 * boxes, 12 * boxes, false);
+  const std::size_t groups = (boxes + 23) / 24;
+  const auto columns = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(groups))));
+  glm::dvec3 joint(0.0), direction(1.0, 0.0, 0.0);
+  // Every draw is a statement of its own: the order in which a call's
+  // arguments are evaluated is unspecified, and the mesh must not depend on it.
+  const auto draw = [&](double lo, double hi) { return rng.Uniform(lo, hi); };
+  for (std::size_t k = 0; k < boxes; ++k) {
+    if (k % 3 == 0) {  // a new leg from near the centre, outward and up
+      const double a = draw(0.0, 2.0 * std::numbers::pi);
+      const double x = draw(-0.1, 0.1), y = draw(-0.05, 0.05), z = draw(-0.1, 0.1);
+      const double rise = draw(0.2, 0.6);
+      const std::size_t group = k / 24;
+      const glm::dvec3 centre(1.2 * static_cast<double>(group % columns), 0.0,
+                              1.2 * static_cast<double>(group / columns));
+      joint = centre + glm::dvec3(x, y, z);
+      direction = glm::normalize(glm::dvec3(std::cos(a), rise, std::sin(a)));
+    } else {  // bend down by a small angle and sideways a little
+      const double dx = draw(-0.15, 0.15), dy = -draw(0.3, 0.9), dz = draw(-0.15, 0.15);
+      direction = glm::normalize(direction + glm::dvec3(dx, dy, dz));
+    }
+    const double length = draw(0.25, 0.4);
+    const double half_w = draw(0.005, 0.015);
+    const double half_h = half_w * draw(0.5, 1.5);
+    const double twist = draw(0.0, std::numbers::pi);
+    const glm::dvec3 next = joint + length * direction;
+    const glm::dvec3 reach = 0.04 * (next - joint);
+    ThinBox(m, joint - reach, next + reach, half_w, half_h, twist);
+    joint = next;
+  }
+  return m;
+}
+
 // Zero-area triangles only, cycling through four cases: a repeated index
 // (a,a,b), one index three times, three distinct collinear vertices and three
 // distinct coincident vertices. Positions lie on a 1/256 grid and steps are
@@ -340,6 +413,7 @@ Mesh Generate(const GenerateSpec& spec) {
   if (s.kind == "soup") return detail::Soup(s.triangles, s.seed);
   if (s.kind == "terrain") return detail::Terrain(s.triangles);
   if (s.kind == "slivers") return detail::Slivers(s.triangles, s.seed);
+  if (s.kind == "sticks") return detail::Sticks(s.triangles, s.seed);
   return detail::Degenerate(s.triangles, s.seed);
 }
 

@@ -68,6 +68,9 @@ class Painter {
   bool Straddles(const Fragment& f, const Fragment& by) const;
   void Cut(std::uint32_t f, std::uint32_t by);
   bool ResolveCycle(std::uint32_t t, std::uint32_t q);
+  // Whether the two fragments cover a common sample (the only place their
+  // order shows).
+  bool ShareASample(const Fragment& a, const Fragment& b) const;
   // Scans the fragments overlapping stack top t; returns false if t may be painted.
   bool Blocked(std::uint32_t t);
   void ClearStack();
@@ -88,7 +91,8 @@ class Painter {
   std::size_t max_fragments_ = 0;
   std::vector<glm::dvec3> pos_, neg_;
   std::vector<glm::dvec2> screen_scratch_;
-  std::int64_t tests_ = 0, splits_ = 0, cycles_ = 0, unresolved_ = 0, moves_ = 0, written_ = 0;
+  std::int64_t tests_ = 0, splits_ = 0, cycles_ = 0, cycles_apart_ = 0, unresolved_ = 0;
+  std::int64_t moves_ = 0, written_ = 0;
 };
 
 void Painter::AddFragment(std::uint32_t screen, std::int32_t constraint,
@@ -219,6 +223,42 @@ void Painter::Cut(std::uint32_t f, std::uint32_t by) {
   ++splits_;
 }
 
+bool Painter::ShareASample(const Fragment& a, const Fragment& b) const {
+  const ScreenTriangle& sa = frame_.screen[a.screen];
+  const ScreenTriangle& sb = frame_.screen[b.screen];
+  // The pixels both may cover: the triangles' boxes and their screen
+  // polygons' (which hold the pieces' samples).
+  double x_lo = -INFINITY, x_hi = INFINITY, y_lo = -INFINITY, y_hi = INFINITY;
+  for (const std::span<const glm::dvec2> poly : {ScreenPoly(a), ScreenPoly(b)}) {
+    double px0 = INFINITY, px1 = -INFINITY, py0 = INFINITY, py1 = -INFINITY;
+    for (const glm::dvec2& p : poly) {
+      px0 = std::min(px0, p.x), px1 = std::max(px1, p.x);
+      py0 = std::min(py0, p.y), py1 = std::max(py1, p.y);
+    }
+    x_lo = std::max(x_lo, px0), x_hi = std::min(x_hi, px1);
+    y_lo = std::max(y_lo, py0), y_hi = std::min(y_hi, py1);
+  }
+  if (!(x_lo <= x_hi && y_lo <= y_hi)) return false;
+  const int px0 = std::max({sa.px_min, sb.px_min, static_cast<int>(std::floor(x_lo)) - 1});
+  const int px1 = std::min({sa.px_max, sb.px_max, static_cast<int>(std::floor(x_hi)) + 1});
+  const int py0 = std::max({sa.py_min, sb.py_min, static_cast<int>(std::floor(y_lo)) - 1});
+  const int py1 = std::min({sa.py_max, sb.py_max, static_cast<int>(std::floor(y_hi)) + 1});
+  const int bits = frame_.subpixel_bits;
+  for (int py = py0; py <= py1; ++py) {
+    for (int px = px0; px <= px1; ++px) {
+      for (std::size_t k = 0; k < frame_.sample_x.size(); ++k) {
+        const std::int64_t sx = (std::int64_t{px} << bits) + frame_.sample_x[k];
+        const std::int64_t sy = (std::int64_t{py} << bits) + frame_.sample_y[k];
+        if (CoversSample(frame_, sa, constraints_, a.constraint, sx, sy) &&
+            CoversSample(frame_, sb, constraints_, b.constraint, sx, sy)) {
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
 void Painter::ClearStack() {
   for (std::uint32_t s : stack_) fragments_[s].stack_pos = -1;
   stack_.clear();
@@ -271,6 +311,14 @@ bool Painter::Blocked(std::uint32_t t) {
           fragments_[q].stack_pos = static_cast<std::int32_t>(stack_.size());
           stack_.push_back(q);
           return true;
+        }
+        // q closes a cycle. If t and q share no sample, the order between
+        // them is no matter and the cycle is not one: the overlap tests are
+        // conservative (pieces touch along their cut lines, widened by
+        // kScreenMargin), so q is passed over and the scan goes on.
+        if (!ShareASample(fragments_[t], fragments_[q])) {
+          ++cycles_apart_;
+          continue;
         }
         if (ResolveCycle(t, q)) {
           ClearStack();
@@ -327,6 +375,7 @@ void Painter::Run() {
   stats_.Add("painter.moves", moves_);
   stats_.Add("painter.splits", splits_);
   stats_.Add("painter.cycles", cycles_);
+  stats_.Add("painter.cycles_apart", cycles_apart_);
   stats_.Add("painter.unresolved", unresolved_);
   stats_.Add("samples.written", written_);
 }

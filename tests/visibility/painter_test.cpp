@@ -6,7 +6,9 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "visibility/method_check.h"
@@ -148,6 +150,38 @@ TEST(Painter, CrossingTheNearPlaneIsExplained) {
                              {-0.8, 0.3, -2.0}, {0.8, 0.2, -2.2}, {0.0, -0.7, -2.1}});
   const test::MethodCheck check = CheckAgainstZBuffer(scene, Painter());
   ExpectExplained(check, "near crossing");
+}
+
+// Thin interpenetrating legs (the generator's sticks: near-parallel faces
+// at the joints, legs crossing at the centre) make many cycles; every one is
+// resolved, and both the z-buffer and the Embree truth agree but for
+// explained samples. Before: 62-78 cycles unresolved per scene and up to 19
+// unexplained samples, all from cycles whose pieces share no sample.
+TEST(Painter, ThinInterpenetratingSticksLeaveNoCycleUnresolved) {
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    scene::Scene scene = test::MakeScene(320, 180, {0.9, 1.0, 1.3}, {0.0, 0.05, 0.0});
+    scene.camera.near = 0.05;
+    test::AddInstance(scene, scene::Generate({"sticks", 576, seed}));
+    RenderOptions o = Painter();
+    o.samples = seed % 3 == 0 ? 4 : 1;
+    const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
+    ExpectExplained(check, "sticks");
+    EXPECT_GT(check.method.stats.counts.at("painter.cycles"), 0);
+    EXPECT_EQ(check.method.stats.counts.at("painter.unresolved"), 0);
+    const api::Verification v = api::Verify(scene, o);
+    EXPECT_EQ(v.report.unexplained, 0)
+        << "edge " << v.report.edge << ", depth_tie " << v.report.depth_tie;
+  }
+}
+
+TEST(Painter, StickScenePassesVerify) {
+  Stats stats;
+  const scene::Scene scene = scene::LoadScene(
+      std::filesystem::path(TESSERA_SOURCE_DIR) / "scenes" / "sticks.json", {}, stats);
+  const api::Verification v = api::Verify(scene, Painter());
+  EXPECT_EQ(v.report.unexplained, 0);
+  EXPECT_EQ(v.raster.stats.counts.at("painter.unresolved"), 0);
 }
 
 }  // namespace

@@ -325,6 +325,12 @@ void ResetBuffer(const scene::Scene& scene, const Frame& frame, const SamplePatt
   }
 }
 
+glm::dvec3 PointOnPlane(const Frame& frame, const Plane& plane, double x, double y) {
+  const glm::dvec3 ray((2.0 * x / frame.width - 1.0) * frame.tan_x,
+                       (1.0 - 2.0 * y / frame.height) * frame.tan_y, -1.0);
+  return ray * (plane.c / glm::dot(plane.n, ray));
+}
+
 namespace {
 
 // Whether the sample at fixed-point (sx, sy) lies on the constraints' sides.
@@ -334,11 +340,9 @@ namespace {
 // (a NaN, for a ray parallel to the plane, goes to the negative side).
 bool OnSides(const Frame& frame, const Plane& source, const std::vector<Constraint>& constraints,
              std::int32_t c, std::int64_t sx, std::int64_t sy) {
-  const double x = std::ldexp(static_cast<double>(sx), -frame.subpixel_bits);
-  const double y = std::ldexp(static_cast<double>(sy), -frame.subpixel_bits);
-  const glm::dvec3 ray((2.0 * x / frame.width - 1.0) * frame.tan_x,
-                       (1.0 - 2.0 * y / frame.height) * frame.tan_y, -1.0);
-  const glm::dvec3 p = ray * (source.c / glm::dot(source.n, ray));
+  const glm::dvec3 p =
+      PointOnPlane(frame, source, std::ldexp(static_cast<double>(sx), -frame.subpixel_bits),
+                   std::ldexp(static_cast<double>(sy), -frame.subpixel_bits));
   for (; c >= 0; c = constraints[c].parent) {
     const bool positive = constraints[c].plane.Side(p) >= 0.0;
     if (positive != constraints[c].positive) return false;
@@ -347,6 +351,16 @@ bool OnSides(const Frame& frame, const Plane& source, const std::vector<Constrai
 }
 
 }  // namespace
+
+bool CoversSample(const Frame& frame, const ScreenTriangle& t,
+                  const std::vector<Constraint>& constraints, std::int32_t constraint,
+                  std::int64_t sx, std::int64_t sy) {
+  for (const Edge& e : t.edges) {
+    if (e.Evaluate(sx, sy) + e.bias < 0) return false;
+  }
+  return constraint < 0 ||
+         OnSides(frame, frame.sources[t.source].plane, constraints, constraint, sx, sy);
+}
 
 namespace {
 

@@ -96,6 +96,17 @@ std::int64_t PaintPiece(const Frame& frame, const ScreenTriangle& t,
                         const std::vector<Constraint>& constraints, std::int32_t constraint,
                         VisibilityBuffer& out);
 
+/// Where the view ray through screen position (x, y) (pixels) meets `plane`
+/// (not finite for a ray parallel to it).
+glm::dvec3 PointOnPlane(const Frame& frame, const Plane& plane, double x, double y);
+
+/// Whether the piece of `t` on the sides of the constraint chain starting at
+/// `constraint` (-1: all of t) covers the sample at fixed-point (sx, sy):
+/// the test PaintPiece applies to every sample.
+bool CoversSample(const Frame& frame, const ScreenTriangle& t,
+                  const std::vector<Constraint>& constraints, std::int32_t constraint,
+                  std::int64_t sx, std::int64_t sy);
+
 /// Pixels [x0, x1] x [y0, y1], inclusive.
 struct PixelBox {
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
