@@ -262,7 +262,8 @@ void ThinBox(Mesh& m, const glm::dvec3& a, const glm::dvec3& b, double half_w, d
              double twist) {
   const glm::dvec3 axis = glm::normalize(b - a);
   const glm::dvec3 up = std::abs(axis.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
-  const glm::dvec3 s0 = glm::normalize(glm::cross(axis, up)), u0 = glm::cross(s0, axis);
+  // (s0, u0, axis) right-handed, so that the faces below wind outward.
+  const glm::dvec3 s0 = glm::normalize(glm::cross(axis, up)), u0 = glm::cross(axis, s0);
   const glm::dvec3 s = std::cos(twist) * s0 + std::sin(twist) * u0;
   const glm::dvec3 u = -std::sin(twist) * s0 + std::cos(twist) * u0;
   const auto base = static_cast<std::uint32_t>(m.num_vertices());

@@ -19,8 +19,8 @@ glm::dvec3 FaceNormal(const Mesh& m, std::size_t t) {
 }
 
 TEST(SceneGenerate, DeterministicForEveryKind) {
-  for (const char* kind : {"cube", "plane", "sphere", "soup", "terrain", "slivers",
-                           "degenerate"}) {
+  for (const char* kind :
+       {"cube", "plane", "sphere", "soup", "terrain", "slivers", "degenerate", "sticks"}) {
     const GenerateSpec spec{kind, 3000, 42};
     testing::ExpectSameMesh(Generate(spec), Generate(spec));
   }
@@ -114,6 +114,44 @@ TEST(SceneGenerate, SoupIsIndependentSmallEquilateralTriangles) {
     // The stored normal is the winding's normal.
     const glm::dvec3 n = glm::normalize(glm::cross(b - a, c - a));
     EXPECT_GT(glm::dot(n, glm::dvec3(m.nx[3 * t], m.ny[3 * t], m.nz[3 * t])), 0.999);
+  }
+}
+
+TEST(SceneGenerate, SticksAreClosedThinBoxesFacingOutward) {
+  const Mesh m = Generate({"sticks", 600, 5});
+  ASSERT_EQ(m.num_triangles(), 600u);
+  for (std::size_t box = 0; box < 50; ++box) {
+    // 12 triangles over 8 vertices: closed when the signed volume (the sum
+    // of the tetrahedra from a corner) is positive, the faces outward, and
+    // thin: volume over length² below the largest cross-section.
+    double volume = 0.0;
+    const glm::dvec3 o = Position(m, m.indices[36 * box]);
+    double longest = 0.0;
+    for (std::size_t t = 12 * box; t < 12 * box + 12; ++t) {
+      const glm::dvec3 a = Position(m, m.indices[3 * t]) - o,
+                       b = Position(m, m.indices[3 * t + 1]) - o,
+                       c = Position(m, m.indices[3 * t + 2]) - o;
+      volume += glm::dot(a, glm::cross(b, c)) / 6.0;
+      longest = std::max({longest, glm::length(a), glm::length(b), glm::length(c)});
+    }
+    EXPECT_GT(volume, 0.0) << box;
+    // Cross-section at most 0.03 × 0.045 over a length of at least 0.25.
+    EXPECT_LT(volume, 0.03 * 0.045 * longest) << box;
+    EXPECT_GT(longest, 0.25) << box;
+  }
+  // Legs of three boxes that interpenetrate at their joints: a box's first
+  // end (vertices 8k..8k+3) lies before the previous box's last end
+  // (8k-4..8k-1) along its axis.
+  const auto centre = [&](std::size_t first) {
+    glm::dvec3 c(0.0);
+    for (std::size_t v = first; v < first + 4; ++v) c += Position(m, static_cast<std::uint32_t>(v));
+    return c / 4.0;
+  };
+  for (std::size_t box = 1; box < 50; ++box) {
+    if (box % 3 == 0) continue;  // a new leg
+    const glm::dvec3 start = centre(8 * box), finish = centre(8 * box + 4);
+    const glm::dvec3 previous_end = centre(8 * box - 4);
+    EXPECT_GT(glm::dot(previous_end - start, glm::normalize(finish - start)), 0.0) << box;
   }
 }
 

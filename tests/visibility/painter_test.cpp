@@ -155,7 +155,7 @@ TEST(Painter, CrossingTheNearPlaneIsExplained) {
 // Thin interpenetrating legs (the generator's sticks: near-parallel faces
 // at the joints, legs crossing at the centre) make many cycles; every one is
 // resolved, and both the z-buffer and the Embree truth agree but for
-// explained samples. Before: 62-78 cycles unresolved per scene and up to 19
+// explained samples. Before: 53-89 cycles unresolved per scene and up to 72
 // unexplained samples, all from cycles whose pieces share no sample.
 TEST(Painter, ThinInterpenetratingSticksLeaveNoCycleUnresolved) {
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
