@@ -172,8 +172,7 @@ double WarmMedianMs(std::vector<double> frames_ms) {
 
 std::string Describe(const scene::Scene& s, const RenderOptions& o) {
   char line[256];
-  // The A-buffer and the object-space methods evaluate the exact contract.
-  const Precision precision = o.method == Method::kZBuffer ? o.precision : Precision::kExact;
+  const Precision precision = ContractOf(o);
   std::snprintf(line, sizeof line, "%dx%d, %" PRId64 " triangles, depth %s (%s), "
                 "%d sub-pixel bits, cull %s", s.width, s.height, CountTriangles(s),
                 std::string(ToString(o.depth)).c_str(), std::string(ToString(precision)).c_str(),

@@ -176,6 +176,11 @@ std::string_view ToString(Precision precision) {
   return precision == Precision::kFast ? "fast" : "exact";
 }
 
+Precision ContractOf(const RenderOptions& options) {
+  const bool has_fast = options.method != Method::kABuffer && options.method != Method::kHiddenLine;
+  return has_fast ? options.precision : Precision::kExact;
+}
+
 std::optional<Precision> ParsePrecision(std::string_view text) {
   if (text == "fast") return Precision::kFast;
   if (text == "exact") return Precision::kExact;

@@ -321,7 +321,7 @@ struct RenderOptions {
   Engine engine = Engine::kTiled;
   Isa isa = Isa::kAuto;  ///< SIMD target
   DepthFormat depth = DepthFormat::kF32Reversed;
-  Precision precision = Precision::kFast;  ///< z-buffer depth contract
+  Precision precision = Precision::kFast;  ///< depth contract (ContractOf)
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
   std::uint32_t cull = kCullFrustum;       ///< CullFlags
   FrontFace front_face = FrontFace::kCcw;
@@ -339,6 +339,12 @@ struct RenderOptions {
 
   friend bool operator==(const RenderOptions&, const RenderOptions&) = default;
 };
+
+/// The contract a frame of these options evaluates its depths by:
+/// options.precision for the z-buffer and the object-space methods that
+/// paint its snapped triangles (painter, bsp, warnock); exact for the
+/// A-buffer and hidden-line, which have no fast path.
+Precision ContractOf(const RenderOptions& options);
 
 /// What a stage measured: timings in milliseconds and counters, both keyed by
 /// dotted names ("triangles.culled.backface") that become nested JSON objects;

@@ -29,9 +29,9 @@ inline MethodCheck CheckAgainstZBuffer(const scene::Scene& scene, const RenderOp
   RenderOptions z = options;
   z.method = Method::kZBuffer;
   z.engine = Engine::kReference;
-  // The object-space methods evaluate depth in double as the exact contract
-  // does, so that is the z-buffer they must equal.
-  z.precision = Precision::kExact;
+  // The object-space methods follow the frame's contract (ContractOf), so
+  // the z-buffer they must equal is the one of the same contract.
+  z.precision = ContractOf(options);
   MethodCheck check;
   check.zbuffer = api::Renderer(z).Render(scene);
   check.method = api::Renderer(options).Render(scene);

@@ -112,6 +112,40 @@ TEST(Painter, DisjointLayersMatchTheZBufferBitForBit) {
   }
 }
 
+TEST(ObjectSpace, MethodsFollowTheFramesPrecisionContract) {
+  // Tilted layers that do not cross, so nothing is ambiguous: each method
+  // must write exactly what the z-buffer of the same contract writes, and
+  // the two contracts must differ in some depth (else the test would not
+  // tell them apart).
+  scene::Scene scene = test::OriginScene(64, 48);
+  std::vector<glm::dvec3> points;
+  for (int k = 0; k < 5; ++k) {
+    const double z = -2.0 - 0.4 * k;
+    const double o = 0.1 * k;
+    points.insert(
+        points.end(),
+        {{-0.9 + o, -0.6, z - 0.13}, {0.5 + o, -0.5, z + 0.11}, {-0.2 + o, 0.7, z + 0.05}});
+  }
+  test::AddTriangles(scene, points);
+  for (const Method method : {Method::kPainter, Method::kBsp, Method::kWarnock}) {
+    std::vector<float> depths[2];
+    for (const Precision precision : {Precision::kFast, Precision::kExact}) {
+      SCOPED_TRACE(std::string(ToString(method)) + " " + std::string(ToString(precision)));
+      RenderOptions o;
+      o.method = method;
+      o.precision = precision;
+      o.samples = 4;
+      const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
+      EXPECT_EQ(check.identical, check.report.samples) << test::Describe(check.report);
+      const auto& d = check.method.visibility.depth;
+      depths[precision == Precision::kFast ? 0 : 1].assign(d.begin(), d.end());
+    }
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < depths[0].size(); ++i) differ += depths[0][i] != depths[1][i];
+    EXPECT_GT(differ, 100u) << ToString(method);
+  }
+}
+
 TEST(Painter, ClosedMeshesAreExplained) {
   scene::Scene scene = test::MakeScene(96, 72, {0.3, 0.5, 3.0}, {0.0, 0.0, 0.0});
   test::AddInstance(scene, test::UvSphere(10, 16, 0.8));

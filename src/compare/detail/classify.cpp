@@ -32,9 +32,9 @@ double FastDepthBound(const ScreenTriangle& triangle, double d, int subpixel_bit
 SampleClass ClassifyMismatch(TriangleCache& cache, const RenderOptions& options, glm::dvec2 s,
                              Hit raster, Hit truth) {
   const double band = EdgeBand(options.subpixel_bits);
-  // The z-buffer's fast contract moves each depth it stores by up to its
-  // bound: a tie is within the format's tolerance plus both bounds.
-  const bool fast = options.method == Method::kZBuffer && options.precision == Precision::kFast;
+  // The fast contract moves each depth a frame stores by up to its bound:
+  // a tie is within the format's tolerance plus both bounds.
+  const bool fast = ContractOf(options) == Precision::kFast;
   const auto fast_bound = [&](const ScreenTriangle* t, double d) {
     return fast && t != nullptr ? FastDepthBound(*t, d, options.subpixel_bits) : 0.0;
   };

@@ -93,6 +93,25 @@ bool DepthPlane(const std::array<glm::dvec3, 3>& p, ScreenTriangle& t) {
   return true;
 }
 
+// The fast contract's per-triangle terms, in the z-buffer setup's
+// operations (DESIGN's precision contracts): the plane in double at each
+// snapped vertex, rounded to fp32, and e0 at v0, the doubled snapped area.
+void SetFastTerms(int bits, ScreenTriangle& t) {
+  double z[3];
+  for (int k = 0; k < 3; ++k) {
+    const double x = std::ldexp(static_cast<double>(t.vx[k]), -bits);
+    const double y = std::ldexp(static_cast<double>(t.vy[k]), -bits);
+    z[k] = t.d0 + ((x - t.x0) * t.ddx + (y - t.y0) * t.ddy);
+  }
+  t.z0 = static_cast<float>(z[0]);
+  t.dz1 = static_cast<float>(z[1]) - t.z0;
+  t.dz2 = static_cast<float>(z[2]) - t.z0;
+  t.twice_area = static_cast<float>(static_cast<double>(t.edges[0].Evaluate(t.vx[0], t.vy[0])));
+  // Terms below 2^100 keep every product and sum of a sample finite.
+  constexpr float kLargest = 0x1p100f;
+  t.fast = std::fabs(t.z0) < kLargest && std::fabs(t.dz1) < kLargest && std::fabs(t.dz2) < kLargest;
+}
+
 enum class Fate { kNone = -1, kZeroArea = 0, kBackface = 1, kDrawn = 2 };
 
 Fate SetupPiece(const Frame& frame, const RenderOptions& options, std::array<ScreenVertex, 3> v,
@@ -125,6 +144,7 @@ Fate SetupPiece(const Frame& frame, const RenderOptions& options, std::array<Scr
     t.bary[k] = v[k].bary;
     t.view[k] = v[k].view;
   }
+  if (frame.precision == Precision::kFast) SetFastTerms(bits, t);
   return Fate::kDrawn;
 }
 
@@ -263,6 +283,8 @@ Frame SetupFrame(const scene::Scene& scene, const RenderOptions& options,
   frame.height = scene.height;
   frame.subpixel_bits = options.subpixel_bits;
   frame.format = options.depth;
+  frame.precision = ContractOf(options);
+  stats.info["precision"] = std::string(ToString(frame.precision));
   frame.tan_y = std::tan(scene.camera.fov_y_deg * std::numbers::pi / 360.0);
   frame.tan_x = frame.tan_y * scene.width / scene.height;
   for (const glm::dvec2& o : pattern.offsets) {
@@ -375,6 +397,17 @@ struct PaintScope {
   bool depth_test = false;
 };
 
+// The fast contract's stored depth at a sample whose unbiased edge values
+// opposite v1 and v2 are e1, e2: w_k = f32(f64(e_k)) / f32(2A), z = z0 +
+// (w1·(z1 - z0) + w2·(z2 - z0)) in fp32, clamped, stored as StoreDepth
+// stores double(z); the z-buffer's operations one for one.
+float FastDepth(const ScreenTriangle& t, std::int64_t e1, std::int64_t e2, DepthFormat format) {
+  const float w1 = static_cast<float>(static_cast<double>(e1)) / t.twice_area;
+  const float w2 = static_cast<float>(static_cast<double>(e2)) / t.twice_area;
+  const float z = std::clamp(t.z0 + (w1 * t.dz1 + w2 * t.dz2), 0.0f, 1.0f);
+  return StoreDepth(format, static_cast<double>(z));
+}
+
 std::int64_t Paint(const Frame& frame, const ScreenTriangle& t, const PaintScope& scope,
                    VisibilityBuffer& out) {
   const int bits = frame.subpixel_bits;
@@ -399,11 +432,14 @@ std::int64_t Paint(const Frame& frame, const ScreenTriangle& t, const PaintScope
         // Depth and perspective-correct barycentrics as the z-buffer computes them.
         const double x = std::ldexp(static_cast<double>(sx), -bits);
         const double y = std::ldexp(static_cast<double>(sy), -bits);
-        const double d = std::clamp(t.d0 + ((x - t.x0) * t.ddx + (y - t.y0) * t.ddy), 0.0, 1.0);
         const std::size_t index = (static_cast<std::size_t>(py) * frame.width + px) *
                                       static_cast<std::size_t>(num_samples) +
                                   s;
-        const float stored = StoreDepth(frame.format, d);
+        const float stored =
+            t.fast ? FastDepth(t, e1, e2, frame.format)
+                   : StoreDepth(
+                         frame.format,
+                         std::clamp(t.d0 + ((x - t.x0) * t.ddx + (y - t.y0) * t.ddy), 0.0, 1.0));
         if (scope.depth_test && !DepthCloser(frame.format, stored, out.depth[index])) continue;
         const double q0 = static_cast<double>(e0) * t.inv_w[0];
         const double q1 = static_cast<double>(e1) * t.inv_w[1];

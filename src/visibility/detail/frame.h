@@ -46,6 +46,12 @@ struct ScreenTriangle {
   std::array<glm::dvec3, 3> bary{};          ///< barycentrics in the source triangle
   std::array<glm::dvec3, 3> view{};          ///< view-space vertices (unsnapped)
   std::uint32_t source = 0;                  ///< index into Frame::sources
+  /// The fast contract's terms, as the z-buffer's setup makes them: the
+  /// depth plane at the snapped vertices in fp32 (z0, z1 - z0, z2 - z0) and
+  /// the doubled snapped area; `fast` when the frame's contract is fast and
+  /// the terms are finite (else the sample takes the plane in double).
+  float z0 = 0.0f, dz1 = 0.0f, dz2 = 0.0f, twice_area = 1.0f;
+  bool fast = false;
 };
 
 /// A scene triangle that has at least one ScreenTriangle.
@@ -73,6 +79,7 @@ struct Frame {
   int width = 0, height = 0, subpixel_bits = 8;
   double tan_x = 0.0, tan_y = 0.0;  ///< view-ray slopes at the screen border
   DepthFormat format = DepthFormat::kF32Reversed;
+  Precision precision = Precision::kExact;       ///< ContractOf the frame's options
   std::vector<std::int64_t> sample_x, sample_y;  ///< pattern offsets, fixed point
 };
 
