@@ -272,12 +272,6 @@ enum class Engine { kReference, kTiled };
 std::string_view ToString(Engine engine);
 std::optional<Engine> ParseEngine(std::string_view text);
 
-/// How depth is evaluated at a sample (DESIGN's precision contracts,
-/// docs/verification.md): kExact evaluates the triangle's depth plane in
-/// double and rounds once to the stored format (the oracle); kFast rounds the
-/// plane at the snapped vertices to fp32 once per triangle and interpolates
-/// in fp32 from the exact integer edge values. Coverage and order are the
-/// same in both.
 /// The SIMD instruction set a renderer's kernels run: kAuto is the widest
 /// this CPU and build have; kScalar is the portable lane emulation.
 enum class Isa { kAuto, kScalar, kSse4, kAvx2, kAvx512 };
@@ -296,6 +290,12 @@ std::string_view ToString(Isa isa);
 /// Parses those names.
 std::optional<Isa> ParseIsa(std::string_view text);
 
+/// How depth is evaluated at a sample (DESIGN's precision contracts,
+/// docs/verification.md): kExact evaluates the triangle's depth plane in
+/// double and rounds once to the stored format (the oracle); kFast rounds the
+/// plane at the snapped vertices to fp32 once per triangle and interpolates
+/// in fp32 from the exact integer edge values. Coverage and order are the
+/// same in both.
 enum class Precision { kFast, kExact };
 std::string_view ToString(Precision precision);
 /// Parses fast, exact.

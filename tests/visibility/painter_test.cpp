@@ -92,18 +92,28 @@ TEST(Painter, CyclicOverlapOfThreeTrianglesIsResolved) {
   for (int k = 0; k < 3; ++k) EXPECT_GT(seen[k], 0);
 }
 
+// `count` triangles one behind the other (`spacing` apart from z = -2),
+// each shifted right a little and submitted front to back; corner k of each
+// moves `tilt[k]` in z (0: screen-facing).
+scene::Scene Layers(int count, double spacing, const glm::dvec3& tilt) {
+  scene::Scene scene = test::OriginScene(64, 48);
+  std::vector<glm::dvec3> points;
+  for (int k = 0; k < count; ++k) {
+    const double z = -2.0 - spacing * k;
+    const double o = 0.1 * k;
+    points.insert(points.end(), {{-0.9 + o, -0.6, z + tilt[0]},
+                                 {0.5 + o, -0.5, z + tilt[1]},
+                                 {-0.2 + o, 0.7, z + tilt[2]}});
+  }
+  test::AddTriangles(scene, points);
+  return scene;
+}
+
 TEST(Painter, DisjointLayersMatchTheZBufferBitForBit) {
   // Non-intersecting screen-facing triangles at distinct depths, submitted
   // front to back: the painter must reverse the order and then write exactly
   // what the z-buffer writes, sample for sample.
-  scene::Scene scene = test::OriginScene(64, 48);
-  std::vector<glm::dvec3> points;
-  for (int k = 0; k < 6; ++k) {
-    const double z = -2.0 - 0.3 * k;
-    const double o = 0.1 * k;
-    points.insert(points.end(), {{-0.9 + o, -0.6, z}, {0.5 + o, -0.5, z}, {-0.2 + o, 0.7, z}});
-  }
-  test::AddTriangles(scene, points);
+  const scene::Scene scene = Layers(6, 0.3, {0.0, 0.0, 0.0});
   for (int samples : {1, 4}) {
     RenderOptions o = Painter();
     o.samples = samples;
@@ -117,16 +127,7 @@ TEST(ObjectSpace, MethodsFollowTheFramesPrecisionContract) {
   // must write exactly what the z-buffer of the same contract writes, and
   // the two contracts must differ in some depth (else the test would not
   // tell them apart).
-  scene::Scene scene = test::OriginScene(64, 48);
-  std::vector<glm::dvec3> points;
-  for (int k = 0; k < 5; ++k) {
-    const double z = -2.0 - 0.4 * k;
-    const double o = 0.1 * k;
-    points.insert(
-        points.end(),
-        {{-0.9 + o, -0.6, z - 0.13}, {0.5 + o, -0.5, z + 0.11}, {-0.2 + o, 0.7, z + 0.05}});
-  }
-  test::AddTriangles(scene, points);
+  const scene::Scene scene = Layers(5, 0.4, {-0.13, 0.11, 0.05});
   for (const Method method : {Method::kPainter, Method::kBsp, Method::kWarnock}) {
     std::vector<float> depths[2];
     for (const Precision precision : {Precision::kFast, Precision::kExact}) {
