@@ -9,6 +9,7 @@
 #include <cmath>
 #include <queue>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "visibility/detail/frame.h"
@@ -68,9 +69,18 @@ class Painter {
   bool Straddles(const Fragment& f, const Fragment& by) const;
   void Cut(std::uint32_t f, std::uint32_t by);
   bool ResolveCycle(std::uint32_t t, std::uint32_t q);
+  // Calls visit(sx, sy) for the samples both fragments cover, until it
+  // returns false.
+  template <class Visit>
+  void ForSharedSamples(const Fragment& a, const Fragment& b, Visit visit) const;
   // Whether the two fragments cover a common sample (the only place their
   // order shows).
   bool ShareASample(const Fragment& a, const Fragment& b) const;
+  // Decide's answer from the samples both cover: kFirst when q is nearer at
+  // every one where they differ, kOtherFirst when t is, kCut when that
+  // changes between samples or they never differ.
+  Order OrderBySamples(const Fragment& t, const Fragment& q) const;
+  bool ReorderBySamples(std::uint32_t t, std::uint32_t q);
   // Scans the fragments overlapping stack top t; returns false if t may be painted.
   bool Blocked(std::uint32_t t);
   void ClearStack();
@@ -87,11 +97,14 @@ class Painter {
   int cell_shift_ = 3, grid_w_ = 1, grid_h_ = 1;
   std::priority_queue<std::pair<double, std::int64_t>> heap_;  // (far_w, id)
   std::vector<std::uint32_t> stack_;
+  // Pairs ordered by their samples (ReorderBySamples): key t << 32 | q.
+  std::unordered_map<std::uint64_t, Order> by_samples_;
   std::uint32_t stamp_ = 0;
   std::size_t max_fragments_ = 0;
   std::vector<glm::dvec3> pos_, neg_;
   std::vector<glm::dvec2> screen_scratch_;
   std::int64_t tests_ = 0, splits_ = 0, cycles_ = 0, cycles_apart_ = 0, unresolved_ = 0;
+  std::int64_t reordered_ = 0;
   std::int64_t moves_ = 0, written_ = 0;
 };
 
@@ -223,7 +236,8 @@ void Painter::Cut(std::uint32_t f, std::uint32_t by) {
   ++splits_;
 }
 
-bool Painter::ShareASample(const Fragment& a, const Fragment& b) const {
+template <class Visit>
+void Painter::ForSharedSamples(const Fragment& a, const Fragment& b, Visit visit) const {
   const ScreenTriangle& sa = frame_.screen[a.screen];
   const ScreenTriangle& sb = frame_.screen[b.screen];
   // The pixels both may cover: the triangles' boxes and their screen
@@ -238,7 +252,7 @@ bool Painter::ShareASample(const Fragment& a, const Fragment& b) const {
     x_lo = std::max(x_lo, px0), x_hi = std::min(x_hi, px1);
     y_lo = std::max(y_lo, py0), y_hi = std::min(y_hi, py1);
   }
-  if (!(x_lo <= x_hi && y_lo <= y_hi)) return false;
+  if (!(x_lo <= x_hi && y_lo <= y_hi)) return;
   const int px0 = std::max({sa.px_min, sb.px_min, static_cast<int>(std::floor(x_lo)) - 1});
   const int px1 = std::min({sa.px_max, sb.px_max, static_cast<int>(std::floor(x_hi)) + 1});
   const int py0 = std::max({sa.py_min, sb.py_min, static_cast<int>(std::floor(y_lo)) - 1});
@@ -250,13 +264,36 @@ bool Painter::ShareASample(const Fragment& a, const Fragment& b) const {
         const std::int64_t sx = (std::int64_t{px} << bits) + frame_.sample_x[k];
         const std::int64_t sy = (std::int64_t{py} << bits) + frame_.sample_y[k];
         if (CoversSample(frame_, sa, constraints_, a.constraint, sx, sy) &&
-            CoversSample(frame_, sb, constraints_, b.constraint, sx, sy)) {
-          return true;
+            CoversSample(frame_, sb, constraints_, b.constraint, sx, sy) && !visit(sx, sy)) {
+          return;
         }
       }
     }
   }
-  return false;
+}
+
+bool Painter::ShareASample(const Fragment& a, const Fragment& b) const {
+  bool shared = false;
+  ForSharedSamples(a, b, [&](std::int64_t, std::int64_t) { return !(shared = true); });
+  return shared;
+}
+
+Order Painter::OrderBySamples(const Fragment& t, const Fragment& q) const {
+  const Plane& tp = frame_.sources[frame_.screen[t.screen].source].plane;
+  const Plane& qp = frame_.sources[frame_.screen[q.screen].source].plane;
+  int t_nearer = 0, q_nearer = 0;
+  ForSharedSamples(t, q, [&](std::int64_t sx, std::int64_t sy) {
+    const double x = std::ldexp(static_cast<double>(sx), -frame_.subpixel_bits);
+    const double y = std::ldexp(static_cast<double>(sy), -frame_.subpixel_bits);
+    // View depth -z along the sample's ray on each plane.
+    const double wt = -PointOnPlane(frame_, tp, x, y).z, wq = -PointOnPlane(frame_, qp, x, y).z;
+    t_nearer += wt < wq ? 1 : 0;
+    q_nearer += wq < wt ? 1 : 0;
+    return t_nearer == 0 || q_nearer == 0;
+  });
+  if (t_nearer > 0 && q_nearer == 0) return Order::kOtherFirst;
+  if (q_nearer > 0 && t_nearer == 0) return Order::kFirst;
+  return Order::kCut;
 }
 
 void Painter::ClearStack() {
@@ -279,7 +316,34 @@ bool Painter::ResolveCycle(std::uint32_t t, std::uint32_t q) {
       }
     }
   }
+  if (ReorderBySamples(t, q)) return true;
   ++unresolved_;  // no member crosses another's plane: painted as it stands, counted
+  return false;
+}
+
+bool Painter::ReorderBySamples(std::uint32_t t, std::uint32_t q) {
+  // No member of the cycle crosses another's plane, so some order in it is
+  // not the samples' own: a pair whose pieces touch only along a cut line
+  // (the overlap tests are conservative), or one judged from the polygons
+  // while a sample both cover lies in the snapping band outside one of
+  // them, where the planes order them the other way. That pair is ordered
+  // by its samples from now on.
+  const std::size_t begin = static_cast<std::size_t>(fragments_[q].stack_pos);
+  const std::size_t end = std::min(stack_.size(), begin + kMaxCycleScan);
+  for (std::size_t i = begin; i < end; ++i) {
+    // The order that made the cycle: `later` waits for `first`.
+    const std::uint32_t later = i + 1 < stack_.size() ? stack_[i] : t;
+    const std::uint32_t first = i + 1 < stack_.size() ? stack_[i + 1] : q;
+    // Apart (no common sample): neither waits for the other. Reversed (the
+    // one waited for is nearer at their common samples): the order turns.
+    const bool apart = !ShareASample(fragments_[later], fragments_[first]);
+    if (apart || OrderBySamples(fragments_[later], fragments_[first]) == Order::kFirst) {
+      by_samples_[std::uint64_t{later} << 32 | first] = Order::kFirst;
+      by_samples_[std::uint64_t{first} << 32 | later] = apart ? Order::kFirst : Order::kOtherFirst;
+      ++reordered_;
+      return true;
+    }
+  }
   return false;
 }
 
@@ -299,7 +363,9 @@ bool Painter::Blocked(std::uint32_t t) {
                                        " overlap tests (the depth sort is quadratic in "
                                        "overlapping triangles); use --method bsp or zbuffer");
         }
-        const Order order = Decide(fragments_[t], fragments_[q]);
+        const auto found = by_samples_.find(std::uint64_t{t} << 32 | q);
+        const Order order =
+            found != by_samples_.end() ? found->second : Decide(fragments_[t], fragments_[q]);
         if (order == Order::kFirst) continue;
         if (order == Order::kCut) {
           Cut(t, q);
@@ -376,6 +442,7 @@ void Painter::Run() {
   stats_.Add("painter.splits", splits_);
   stats_.Add("painter.cycles", cycles_);
   stats_.Add("painter.cycles_apart", cycles_apart_);
+  stats_.Add("painter.reordered", reordered_);
   stats_.Add("painter.unresolved", unresolved_);
   stats_.Add("samples.written", written_);
 }

@@ -193,21 +193,27 @@ TEST(Painter, CrossingTheNearPlaneIsExplained) {
 // explained samples. Before: 53-89 cycles unresolved per scene and up to 72
 // unexplained samples, all from cycles whose pieces share no sample.
 TEST(Painter, ThinInterpenetratingSticksLeaveNoCycleUnresolved) {
-  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+  std::int64_t reordered = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     scene::Scene scene = test::MakeScene(320, 180, {0.9, 1.0, 1.3}, {0.0, 0.05, 0.0});
     scene.camera.near = 0.05;
     test::AddInstance(scene, scene::Generate({"sticks", 576, seed}));
     RenderOptions o = Painter();
-    o.samples = seed % 3 == 0 ? 4 : 1;
+    // 16 samples in u24 (seeds 1 and 7) make the cycles that only ordering
+    // a pair by its samples resolves.
+    o.samples = seed % 3 == 0 ? 4 : seed % 6 == 1 ? 16 : 1;
+    o.depth = o.samples == 16 ? DepthFormat::kU24 : DepthFormat::kF32Reversed;
     const test::MethodCheck check = CheckAgainstZBuffer(scene, o);
     ExpectExplained(check, "sticks");
     EXPECT_GT(check.method.stats.counts.at("painter.cycles"), 0);
     EXPECT_EQ(check.method.stats.counts.at("painter.unresolved"), 0);
+    reordered += check.method.stats.counts.at("painter.reordered");
     const api::Verification v = api::Verify(scene, o);
     EXPECT_EQ(v.report.unexplained, 0)
         << "edge " << v.report.edge << ", depth_tie " << v.report.depth_tie;
   }
+  EXPECT_GT(reordered, 0);
 }
 
 TEST(Painter, StickScenePassesVerify) {
