@@ -64,12 +64,15 @@ std::int64_t ReferenceCoverage(const std::string& workload) {
 // The cull set of a workload's frames: TESSERA_BENCH_CULL when it is set;
 // else the protocol of the engine's targets (docs/performance.md): back
 // faces culled on the closed meshes (sphere, terrain seen from above),
-// nothing on the soup, whose triangles face both ways. llvmpipe culls the
+// not on the soup, whose triangles face both ways; frustum and small
+// always. llvmpipe culls the
 // back faces exactly when tessera does.
 std::uint32_t WorkloadCull(const std::string& workload) {
   const char* env = std::getenv("TESSERA_BENCH_CULL");
   if (env != nullptr && *env != '\0') return bench::CullSet();
-  return workload.rfind("soup", 0) == 0 ? kCullNone : kCullBackface;
+  // Frustum and small never change the image (docs/culling.md).
+  const std::uint32_t keep_image = kCullFrustum | kCullSmall;
+  return workload.rfind("soup", 0) == 0 ? keep_image : keep_image | kCullBackface;
 }
 
 RenderOptions Options(const benchmark::State& state, Engine engine) {

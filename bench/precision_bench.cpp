@@ -70,7 +70,7 @@ void BM_Precision(benchmark::State& state, const std::string& workload, Precisio
   RenderOptions options;
   options.precision = precision;
   options.threads = bench::MaxThreads();
-  options.cull = workload == "soup_1m" ? kCullFrustum : kCullFrustum | kCullBackface;
+  options.cull = kCullFrustum | kCullSmall | (workload == "soup_1m" ? 0u : kCullBackface);
   const std::optional<api::Frame> frame = bench::RunFrames(state, api::Renderer(options), s);
   if (frame) ReportDepthError(state, s, options, frame->visibility);
 }

@@ -25,7 +25,7 @@ struct CommonArgs {
   std::string isa = "auto";
   std::string depth = "f32-reversed";
   int subpixel_bits = 8;
-  std::string cull = "frustum";
+  std::string cull = "frustum,small";
   std::string front_face = "ccw";
   int threads = 0;
   int tile_px = 128;

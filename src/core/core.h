@@ -323,7 +323,8 @@ struct RenderOptions {
   DepthFormat depth = DepthFormat::kF32Reversed;
   Precision precision = Precision::kFast;  ///< depth contract (ContractOf)
   int subpixel_bits = 8;                   ///< 4, 8, 12 or 16
-  std::uint32_t cull = kCullFrustum;       ///< CullFlags
+  /// CullFlags: by default the two that never change the image
+  std::uint32_t cull = kCullFrustum | kCullSmall;
   FrontFace front_face = FrontFace::kCcw;
   int threads = 0;                         ///< 0: all hardware threads
   int tile_px = 128;  ///< the fastest of 16..128 on every canonical workload (docs/performance.md)
