@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "api/api.h"
+#include "api/detail/lists.h"
 #include "truth/truth.h"
 
 namespace tessera::api {
@@ -84,7 +85,9 @@ VisibilityBuffer FrontFragment(const FragmentBuffer& b) {
   return v;
 }
 
-compare::SurfaceLists ListsOfLayers(const truth::LayerBuffer& layers) {
+}  // namespace
+
+compare::SurfaceLists detail::ListsOfLayers(const truth::LayerBuffer& layers) {
   compare::SurfaceLists l;
   l.width = layers.width;
   l.height = layers.height;
@@ -95,8 +98,6 @@ compare::SurfaceLists ListsOfLayers(const truth::LayerBuffer& layers) {
   l.prim_id = layers.prim_id;
   return l;
 }
-
-}  // namespace
 
 Verification VerifyABuffer(const scene::Scene& scene, const RenderOptions& options,
                            shade::Shading shading) {
@@ -143,9 +144,9 @@ Verification VerifyABuffer(const scene::Scene& scene, const RenderOptions& optio
   a.colour_bound_applies = shading == shade::Shading::kNone ||
                            shading == shade::Shading::kAmbient ||
                            shading == shade::Shading::kFlat;
-  a.report = compare::CompareABuffer(compare::ListsOfFragments(fragments), ListsOfLayers(layers),
-                                     {&a.abuffer_image, &a.truth_image, a.colour_max}, scene,
-                                     options);
+  a.report =
+      compare::CompareABuffer(compare::ListsOfFragments(fragments), detail::ListsOfLayers(layers),
+                              {&a.abuffer_image, &a.truth_image, a.colour_max}, scene, options);
   v.report = a.report.coverage;
   v.raster.visibility = FrontFragment(fragments);
   v.abuffer = std::move(a);

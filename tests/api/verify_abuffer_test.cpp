@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "api/api.h"
+#include "api/detail/lists.h"
 #include "compare/compare.h"
 #include "truth/truth.h"
 
@@ -130,14 +131,7 @@ TEST(Api, ApproximatedPixelsAreCheckedInFrontOfTheirMerge) {
   truth::Tracer tracer(s, o, stats);
   truth::LayerBuffer layers;
   tracer.TraceLayers(api::PatternOf(o), false, layers, stats);
-  compare::SurfaceLists truth_lists;
-  truth_lists.width = layers.width;
-  truth_lists.height = layers.height;
-  truth_lists.pattern = layers.pattern;
-  truth_lists.depth_format = layers.depth_format;
-  truth_lists.first = layers.first;
-  truth_lists.mesh_id = layers.mesh_id;
-  truth_lists.prim_id = layers.prim_id;
+  const compare::SurfaceLists truth_lists = api::detail::ListsOfLayers(layers);
   const compare::ResolvedPair images{&v.abuffer->abuffer_image, &v.abuffer->truth_image,
                                      v.abuffer->colour_max};
   const compare::ABufferReport good = compare::CompareABuffer(

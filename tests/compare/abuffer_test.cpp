@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "api/detail/lists.h"
 #include "compare/compare.h"
 #include "truth/scene_builders.h"
 #include "truth/truth.h"
@@ -132,20 +133,8 @@ Image Resolve(const Case& c, const Lists& lists) {
   return image;
 }
 
-compare::SurfaceLists TruthLists(const truth::LayerBuffer& l) {
-  compare::SurfaceLists out;
-  out.width = l.width;
-  out.height = l.height;
-  out.pattern = l.pattern;
-  out.depth_format = l.depth_format;
-  out.first = l.first;
-  out.mesh_id = l.mesh_id;
-  out.prim_id = l.prim_id;
-  return out;
-}
-
 compare::ABufferReport CompareCase(const Case& c, const FragmentBuffer& b, const Image& image) {
-  return compare::CompareABuffer(compare::ListsOfFragments(b), TruthLists(c.layers),
+  return compare::CompareABuffer(compare::ListsOfFragments(b), api::detail::ListsOfLayers(c.layers),
                                  {&image, &c.image, 1.0}, c.scene, RenderOptions{});
 }
 
@@ -265,8 +254,8 @@ TEST(CompareABuffer, MalformedInputsAreErrors) {
   compare::SurfaceLists other = compare::ListsOfFragments(b);
   other.pattern = *SamplePattern::Standard(4);
   std::swap(other.pattern.offsets[0], other.pattern.offsets[1]);
-  EXPECT_THROW(compare::CompareABuffer(other, TruthLists(c.layers), {&image, &c.image, 1.0},
-                                       c.scene, RenderOptions{}),
+  EXPECT_THROW(compare::CompareABuffer(other, api::detail::ListsOfLayers(c.layers),
+                                       {&image, &c.image, 1.0}, c.scene, RenderOptions{}),
                Error);
   Image small = image;
   small.pixels.pop_back();
